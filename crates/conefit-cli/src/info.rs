@@ -89,5 +89,26 @@ fn text(i: &SurfaceInfo) -> String {
     for w in &i.warnings {
         line("warning", w.clone());
     }
+    if !i.faces.is_empty() {
+        let w = i.faces.iter().map(|f| f.kind.chars().count()).max().unwrap_or(0).max(4);
+        s.push_str(&format!(
+            "\n{:>5} {:>4}  {:<w$} {:>8} {:>11} {:>5} {:>14}  {}\n",
+            "face", "used", "kind", "degrees", "control net", "loops", "area", "id"
+        ));
+        for f in &i.faces {
+            let pair = |p: Option<[usize; 2]>| p.map_or("-".to_string(), |[a, b]| format!("{a} x {b}"));
+            s.push_str(&format!(
+                "{:>5} {:>4}  {:<w$} {:>8} {:>11} {:>5} {:>14}  {}\n",
+                f.index,
+                if f.used { "yes" } else { "" },
+                f.kind,
+                pair(f.degrees),
+                pair(f.control_net),
+                f.loops,
+                f.area.map_or("-".to_string(), |a| format!("{a:.4}")),
+                f.id
+            ));
+        }
+    }
     s
 }

@@ -9,11 +9,59 @@ use std::path::PathBuf;
 /// The surface to work on and which side the tool stands on.
 #[derive(clap::Args, Clone, Debug)]
 pub struct SurfaceArgs {
-    /// The surface: STL (ASCII or binary), OBJ or PLY
+    /// The surface: a mesh (STL, OBJ, PLY) or a CAD model (IGES, STEP)
     pub surface: PathBuf,
     /// Put the tool on the other side of the surface (reverse the normals)
     #[arg(long)]
     pub flip: bool,
+    /// For a CAD model: the faces to use, by index as `conefit info` lists them (e.g. 0,3,5-7); default: every
+    /// B-spline face
+    #[arg(long, value_parser = parse_faces)]
+    pub faces: Option<FaceList>,
+    /// For a CAD model: the chord error of its tessellation, relative to the longest side of the faces'
+    /// bounding box (footpoints are refined onto the exact B-splines whatever the chord)
+    #[arg(long, default_value_t = conefit::surface::exact::CHORD, value_parser = parse_chord)]
+    pub chord: f64,
+}
+
+/// Face indices, sorted, without repeats.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaceList(pub Vec<usize>);
+
+fn parse_chord(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(c) if c > 0.0 && c <= 0.1 => Ok(c),
+        Ok(c) => Err(format!("{c} is not a relative chord in (0, 0.1]")),
+        Err(e) => Err(format!("'{s}' is not a number: {e}")),
+    }
+}
+
+/// Parses a face list like "0,3,5-7" (sorted, without repeats).
+pub fn parse_faces(s: &str) -> Result<FaceList, String> {
+    let mut out = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let num = |x: &str| {
+            x.trim()
+                .parse::<usize>()
+                .map_err(|e| format!("'{}' is not a face index: {e}", x.trim()))
+        };
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if b < a || b - a > 1_000_000 {
+                    return Err(format!("'{part}' is not a range of face indices (low-high)"));
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(num(part)?),
+        }
+    }
+    if out.is_empty() {
+        return Err("the face list is empty".to_string());
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(FaceList(out))
 }
 
 impl SurfaceArgs {
@@ -23,6 +71,8 @@ impl SurfaceArgs {
             &self.surface,
             &SurfaceOptions {
                 flip: self.flip,
+                faces: self.faces.as_ref().map(|f| f.0.clone()),
+                chord: self.chord,
                 ..Default::default()
             },
         )

@@ -33,15 +33,24 @@ fn tool_distance(x: DVec3, p: DVec3, q: DVec3, cone: &Cone) -> f64 {
 }
 
 /// Re-measures a reported patch from its axis samples alone (model units): errors at the reported times and
-/// halfway between them, at 41 points per ruling, with fresh exact footpoints; and the covered area fraction
-/// from the sphere-family distance at a subsample of the surface's vertices (brute force over the axis
-/// samples and their midpoints).
+/// at least halfway between them, at 41 points per ruling, with fresh exact footpoints; and the covered area
+/// fraction from the sphere-family distance at a subsample of the surface's vertices (brute force over the
+/// same rulings).
 fn reevaluate(surface: &Surface, axis: &[(DVec3, DVec3)], cone: &Cone, tol: f64) -> (f64, f64, f64) {
     let nz = surface.normalization;
+    // The reported samples and, between them, linear interpolation fine enough that the axis moves at most 2%
+    // of its length from one ruling to the next (a fast motion sweeps surface between its samples).
     let mut rulings = Vec::new();
     for w in axis.windows(2) {
-        rulings.push(w[0]);
-        rulings.push((0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1)));
+        let (l, step) = (
+            (w[0].1 - w[0].0).length(),
+            (w[1].0 - w[0].0).length().max((w[1].1 - w[0].1).length()),
+        );
+        let k = ((step / (0.02 * l)).ceil() as usize).clamp(2, 100);
+        for i in 0..k {
+            let t = i as f64 / k as f64;
+            rulings.push((w[0].0.lerp(w[1].0, t), w[0].1.lerp(w[1].1, t)));
+        }
     }
     rulings.push(*axis.last().unwrap());
     let (mut max_e, mut min_e) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -236,18 +245,46 @@ fn reported_patches_are_confirmed_independently() {
         "-o",
         mesh.to_str().unwrap(),
     ]));
+    // And a ruled blade face of the impeller (exact B-spline footpoints), on a coarse tessellation.
+    let blade_face = SurfaceOptions {
+        faces: Some(vec![0]),
+        chord: 5e-4,
+        ..Default::default()
+    };
     let cases = [
         (
             data("nasa_pyturbo_blade.stl"),
             vec!["--normalized", "--length", "0.2", "--slope", "0.1", "--width", "0.02"],
+            SurfaceOptions::default(),
         ),
-        (mesh, vec!["--length", "0.2", "--slope", "0.1", "--width", "0.03"]),
+        (
+            mesh,
+            vec!["--length", "0.2", "--slope", "0.1", "--width", "0.03"],
+            SurfaceOptions::default(),
+        ),
+        (
+            data("turbo3d_kj66_impeller.step"),
+            vec![
+                "--faces",
+                "0",
+                "--chord",
+                "5e-4",
+                "--normalized",
+                "--length",
+                "0.2",
+                "--slope",
+                "0.05",
+                "--width",
+                "0.02",
+            ],
+            blade_face,
+        ),
     ];
-    let mut confirmed = 0;
-    for (k, (input, tool)) in cases.iter().enumerate() {
+    let mut confirmed = [0; 3];
+    for (k, (input, tool, options)) in cases.iter().enumerate() {
         let out = dir.path().join(format!("out-{k}"));
         let r = fit(input, &out, tool);
-        let surface = Surface::open(input, &SurfaceOptions::default()).unwrap();
+        let surface = Surface::open(input, options).unwrap();
         let t = &r["tool"];
         let cone = Cone::new(
             t["length"].as_f64().unwrap(),
@@ -282,10 +319,14 @@ fn reported_patches_are_confirmed_independently() {
                 "covered area {area} vs reported {}",
                 reported.2
             );
-            confirmed += 1;
+            confirmed[k] += 1;
         }
     }
-    assert!(confirmed >= 1, "nothing was confirmed");
+    // The NASA blade has nothing to flank-mill with this tool; the others must have confirmed patches.
+    assert!(
+        confirmed[1] >= 1 && confirmed[2] >= 1,
+        "confirmed per case: {confirmed:?}"
+    );
 }
 
 #[test]

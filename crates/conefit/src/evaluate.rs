@@ -119,7 +119,8 @@ pub struct SamplePoints {
 }
 
 impl SamplePoints {
-    /// The vertices, then the triangle centroids, of `surface`'s mesh.
+    /// The vertices, then the triangle centroids, of `surface`'s mesh (on CAD geometry: the centroids' exact
+    /// footpoints).
     pub fn of(surface: &Surface) -> Self {
         let mesh = &surface.mesh;
         let mut weights = vec![0.0; mesh.positions.len()];
@@ -129,13 +130,18 @@ impl SamplePoints {
             }
         }
         let mut points = mesh.positions.clone();
-        points.reserve(mesh.triangles.len());
-        weights.reserve(mesh.triangles.len());
-        for (t, &a) in mesh.triangles.iter().zip(&surface.face_areas) {
-            let [a0, b0, c0] = t.map(|v| mesh.positions[v as usize]);
-            points.push((a0 + b0 + c0) / 3.0);
-            weights.push(0.5 * a);
+        let centroids: Vec<DVec3> = mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| mesh.positions[v as usize]).iter().sum::<DVec3>() / 3.0)
+            .collect();
+        // On exact (CAD) geometry the centroids, which lie off the surface by up to the tessellation's chord, are
+        // moved onto it: every sample is then a point of the design surface.
+        match &surface.exact {
+            Some(_) => points.extend(surface.footpoints(&centroids).iter().map(|f| f.point)),
+            None => points.extend(centroids),
         }
+        weights.extend(surface.face_areas.iter().map(|&a| 0.5 * a));
         let total = weights.iter().fold(0.0, |a, w| a + w);
         SamplePoints { points, weights, total }
     }

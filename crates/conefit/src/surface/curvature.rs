@@ -76,6 +76,48 @@ impl VertexGeometry {
     }
 }
 
+impl VertexGeometry {
+    /// Per-vertex geometry of a CAD model from its exact faces: the exact normal (turned to the side of the
+    /// mesh's winding) and curvature tensor at every vertex, curvatures in internal units (times `scale`).
+    /// Vertices where the face is degenerate (a pole) fall back to their jet.
+    pub fn from_exact(
+        mesh: &Mesh,
+        topo: &Topology,
+        face_normals: &[DVec3],
+        exact: &super::exact::ExactGeometry,
+        scale: f64,
+    ) -> Self {
+        let jets = Self::estimate(mesh, topo, face_normals);
+        let nv = mesh.positions.len();
+        let mut g = VertexGeometry {
+            normals: Vec::with_capacity(nv),
+            tensors: Vec::with_capacity(nv),
+            curvatures: Vec::with_capacity(nv),
+            packed: Vec::with_capacity(nv),
+        };
+        for v in 0..nv {
+            let side = jets.normals[v];
+            let (n, t, k) = match exact.at_vertex(v as u32) {
+                Some(f) if f.normal.is_finite() && f.k1.is_finite() && f.k2.is_finite() => {
+                    let (n, k1, k2, d1, d2) = if f.normal.dot(side) >= 0.0 {
+                        (f.normal, f.k1 * scale, f.k2 * scale, f.d1, f.d2)
+                    } else {
+                        (-f.normal, -f.k2 * scale, -f.k1 * scale, f.d2, f.d1)
+                    };
+                    (n, Sym3::from_principal(k1, d1, k2, d2), [k1, k2])
+                }
+                _ => (jets.normals[v], jets.tensors[v], jets.curvatures[v]),
+            };
+            let [a, b, c, d, e, f] = t.0;
+            g.packed.push([n.x, n.y, n.z, a, b, c, d, e, f]);
+            g.normals.push(n);
+            g.tensors.push(t);
+            g.curvatures.push(k);
+        }
+        g
+    }
+}
+
 struct Scratch {
     stamp: Vec<u32>,
     generation: u32,

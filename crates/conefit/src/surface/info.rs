@@ -30,6 +30,26 @@ pub struct SurfaceInfo {
     pub flipped: bool,
     pub cleaning: CleanReport,
     pub warnings: Vec<String>,
+    /// For a CAD model: every face of the file, and which of them the surface is made of.
+    pub faces: Vec<FaceInfo>,
+}
+
+/// One face of a CAD model, as `conefit info` lists it.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaceInfo {
+    /// The index to give to --faces.
+    pub index: usize,
+    pub kind: String,
+    /// The file's own identifier (STEP entity, IGES directory entry).
+    pub id: String,
+    /// For B-spline faces: degrees and control net (u, v), rational or not, trim loops, area (model units).
+    pub degrees: Option<[usize; 2]>,
+    pub control_net: Option<[usize; 2]>,
+    pub rational: bool,
+    pub loops: usize,
+    pub area: Option<f64>,
+    /// Part of the surface.
+    pub used: bool,
 }
 
 impl SurfaceInfo {
@@ -62,7 +82,12 @@ impl SurfaceInfo {
         };
         SurfaceInfo {
             path: s.source.path.as_ref().map(|p| p.display().to_string()),
-            format: s.source.format.map(|f| format_name(f).to_string()),
+            format: match (&s.source.format, &s.source.cad) {
+                (Some(f), _) => Some(format_name(*f).to_string()),
+                (None, Some((super::read::CadFormat::Iges, m))) => Some(cad_format_name("IGES", m)),
+                (None, Some((super::read::CadFormat::Step, m))) => Some(cad_format_name("STEP", m)),
+                _ => None,
+            },
             triangles: s.mesh.triangles.len(),
             vertices: s.mesh.positions.len(),
             components: s.topology.components,
@@ -79,8 +104,51 @@ impl SurfaceInfo {
             flipped: s.source.flipped,
             cleaning: s.source.clean.clone(),
             warnings: s.source.warnings.clone(),
+            faces: faces(s),
         }
     }
+}
+
+/// The faces of a CAD surface's model (none for a mesh); areas of the B-spline faces computed in parallel.
+fn faces(s: &Surface) -> Vec<FaceInfo> {
+    use rayon::prelude::*;
+    let Some((_, model)) = &s.source.cad else {
+        return Vec::new();
+    };
+    let used: Vec<usize> = s
+        .exact
+        .as_ref()
+        .map(|e| e.faces.iter().map(|f| f.0).collect())
+        .unwrap_or_default();
+    model
+        .faces
+        .par_iter()
+        .enumerate()
+        .map(|(index, f)| {
+            let g = f.geometry.as_ref();
+            FaceInfo {
+                index,
+                kind: f.kind.clone(),
+                id: f.id.clone(),
+                degrees: g.map(|g| [g.surface.degree_u, g.surface.degree_v]),
+                control_net: g.map(|g| [g.surface.count_u, g.surface.count_v]),
+                rational: g.is_some_and(|g| g.surface.weights.is_some()),
+                loops: g.map_or(0, |g| g.outer.len() + g.inner.len()),
+                area: g.map(|g| g.area()),
+                used: used.contains(&index),
+            }
+        })
+        .collect()
+}
+
+/// "IGES (unit MM, 1 face)" and the like.
+fn cad_format_name(name: &str, m: &super::cad::CadModel) -> String {
+    let unit = m.unit.as_deref().map(|u| format!("unit {u}, ")).unwrap_or_default();
+    let n = m.faces.len();
+    format!(
+        "{name} ({unit}{n} face{}; tessellated, footpoints on the exact B-splines)",
+        if n == 1 { "" } else { "s" }
+    )
 }
 
 /// The name of a file format as a user would say it.

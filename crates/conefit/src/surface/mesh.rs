@@ -51,6 +51,16 @@ pub enum CleanError {
 /// per connected component: outwards for a closed component, the winding of the majority of the area as
 /// read for an open one. `weld_rel` is the weld tolerance relative to the bounding-box diagonal.
 pub fn clean(positions: &[DVec3], triangles: &[[u32; 3]], weld_rel: f64) -> Result<(Mesh, CleanReport), CleanError> {
+    clean_with_map(positions, triangles, weld_rel).map(|(m, r, _)| (m, r))
+}
+
+/// [`clean`], also returning for every input position the vertex it became (u32::MAX for a position no kept
+/// triangle uses), so that data attached to the input positions can follow.
+pub fn clean_with_map(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    weld_rel: f64,
+) -> Result<(Mesh, CleanReport, Vec<u32>), CleanError> {
     if positions.len() >= u32::MAX as usize {
         return Err(CleanError::TooLarge(positions.len()));
     }
@@ -126,7 +136,8 @@ pub fn clean(positions: &[DVec3], triangles: &[[u32; 3]], weld_rel: f64) -> Resu
     let (flipped, non_orientable) = orient(&mut mesh);
     report.flipped_faces = flipped;
     report.non_orientable_components = non_orientable;
-    Ok((mesh, report))
+    let vertex_of_input = map.iter().map(|&w| used[w as usize]).collect();
+    Ok((mesh, report, vertex_of_input))
 }
 
 /// Merges positions closer than `tol` into the first of them (in input order, so deterministic).

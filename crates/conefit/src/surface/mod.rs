@@ -9,6 +9,7 @@
 pub mod bvh;
 pub mod cad;
 pub mod curvature;
+pub mod exact;
 pub mod info;
 pub mod mesh;
 pub mod nurbs;
@@ -40,6 +41,11 @@ pub struct SurfaceOptions {
     pub flip: bool,
     /// Weld tolerance relative to the bounding-box diagonal ([`mesh::WELD_TOLERANCE`] by default).
     pub weld_tolerance: f64,
+    /// For a CAD model: the faces to use, by index in the file (default: every B-spline face).
+    pub faces: Option<Vec<usize>>,
+    /// For a CAD model: the chord error of the tessellation, relative to the longest side of the faces' bounding
+    /// box ([`exact::CHORD`] by default).
+    pub chord: f64,
 }
 
 impl Default for SurfaceOptions {
@@ -47,6 +53,8 @@ impl Default for SurfaceOptions {
         SurfaceOptions {
             flip: false,
             weld_tolerance: mesh::WELD_TOLERANCE,
+            faces: None,
+            chord: exact::CHORD,
         }
     }
 }
@@ -58,6 +66,8 @@ pub enum SurfaceError {
     Read(#[from] ReadError),
     #[error("{path}: {source}")]
     Clean { path: String, source: CleanError },
+    #[error("{path}: {source}")]
+    Faces { path: String, source: exact::FaceError },
     #[error("{path}: the surface has no extent (all vertices coincide)")]
     NoExtent { path: String },
 }
@@ -94,7 +104,10 @@ impl Normalization {
 #[derive(Clone, Debug, Default)]
 pub struct Source {
     pub path: Option<PathBuf>,
+    /// The mesh format, or None for a CAD model (see `cad`).
     pub format: Option<Format>,
+    /// A CAD model: its format, all its faces (those used are listed in `Surface::exact`).
+    pub cad: Option<(read::CadFormat, cad::CadModel)>,
     pub clean: CleanReport,
     pub warnings: Vec<String>,
     pub flipped: bool,
@@ -146,17 +159,56 @@ pub struct Surface {
     /// Smooth per-vertex normals and curvature tensors.
     pub vertices: VertexGeometry,
     pub source: Source,
+    /// For a CAD model: the exact B-spline faces behind the mesh, onto which footpoints are refined.
+    pub exact: Option<exact::ExactGeometry>,
     bvh: Bvh,
 }
 
 impl Surface {
     /// Reads, cleans and prepares a mesh file.
     pub fn open(path: &Path, options: &SurfaceOptions) -> Result<Surface, SurfaceError> {
-        let (raw, format) = read::read_mesh_file(path)?;
-        let mut s = Self::build(path.display().to_string(), &raw.positions, &raw.triangles, options)?;
+        let bytes = std::fs::read(path).map_err(|e| ReadError {
+            path: path.to_path_buf(),
+            location: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        if let Some(format) = read::cad_format(&bytes, path) {
+            let model = read::read_cad_bytes(&bytes, path, format)?;
+            let mut s = Self::from_cad(path.display().to_string(), model, format, options)?;
+            s.source.path = Some(path.to_path_buf());
+            return Ok(s);
+        }
+        let (raw, format) = read::read_mesh_bytes(&bytes, path)?;
+        let mut s = Self::build(
+            path.display().to_string(),
+            &raw.positions,
+            &raw.triangles,
+            None,
+            options,
+        )?;
         s.source.path = Some(path.to_path_buf());
         s.source.format = Some(format);
         s.source.warnings = raw.warnings;
+        Ok(s)
+    }
+
+    /// Prepares the B-spline faces of a CAD model (all of them, or `options.faces`): tessellated for the mesh
+    /// stages, with footpoints refined onto the exact faces ([`exact`]).
+    pub fn from_cad(
+        name: String,
+        model: cad::CadModel,
+        format: read::CadFormat,
+        options: &SurfaceOptions,
+    ) -> Result<Surface, SurfaceError> {
+        let t = exact::tessellate_model(&model, options.faces.as_deref(), options.chord).map_err(|source| {
+            SurfaceError::Faces {
+                path: name.clone(),
+                source,
+            }
+        })?;
+        let mut s = Self::build(name, &t.positions, &t.triangles, Some(t.parts), options)?;
+        s.source.warnings = model.warnings.clone();
+        s.source.cad = Some((format, model));
         Ok(s)
     }
 
@@ -166,20 +218,33 @@ impl Surface {
         triangles: &[[u32; 3]],
         options: &SurfaceOptions,
     ) -> Result<Surface, SurfaceError> {
-        Self::build("<memory>".into(), positions, triangles, options)
+        Self::build("<memory>".into(), positions, triangles, None, options)
     }
 
+    /// `exact`: for a CAD model, the parameters of every input position and the faces they lie on.
     fn build(
         name: String,
         positions: &[DVec3],
         triangles: &[[u32; 3]],
+        exact: Option<exact::ExactParts>,
         options: &SurfaceOptions,
     ) -> Result<Surface, SurfaceError> {
-        let (mut mesh, clean) =
-            mesh::clean(positions, triangles, options.weld_tolerance).map_err(|source| SurfaceError::Clean {
+        let (mut mesh, clean, vertex_of_input) = mesh::clean_with_map(positions, triangles, options.weld_tolerance)
+            .map_err(|source| SurfaceError::Clean {
                 path: name.clone(),
                 source,
             })?;
+        let exact = exact.map(|exact::ExactParts { params, faces }| {
+            let mut vertex_param = vec![(0u32, [0.0; 2]); mesh.positions.len()];
+            let mut set = vec![false; mesh.positions.len()];
+            for (i, &v) in vertex_of_input.iter().enumerate() {
+                if v != u32::MAX && !set[v as usize] {
+                    vertex_param[v as usize] = params[i];
+                    set[v as usize] = true;
+                }
+            }
+            exact::ExactGeometry { faces, vertex_param }
+        });
         let bbox = Aabb::of(&mesh.positions).ok_or_else(|| SurfaceError::NoExtent { path: name.clone() })?;
         let scale = bbox.longest_side();
         if !(scale > 0.0 && scale.is_finite()) {
@@ -208,7 +273,10 @@ impl Surface {
                 (if len > 0.0 { n / len } else { DVec3::ZERO }, 0.5 * len)
             })
             .unzip();
-        let vertices = VertexGeometry::estimate(&mesh, &topology, &face_normals);
+        let vertices = match &exact {
+            Some(ex) => VertexGeometry::from_exact(&mesh, &topology, &face_normals, ex, normalization.scale),
+            None => VertexGeometry::estimate(&mesh, &topology, &face_normals),
+        };
         let bvh = Bvh::build(&mesh.positions, &mesh.triangles);
         Ok(Surface {
             mesh,
@@ -222,6 +290,7 @@ impl Surface {
                 flipped: options.flip,
                 ..Default::default()
             },
+            exact,
             bvh,
         })
     }
@@ -384,6 +453,15 @@ impl Surface {
         }
         let (k1, k2, (cs, sn)) = sym2_eigen(tensor.form(t1, t1), tensor.form(t1, t2), tensor.form(t2, t2));
         let d1 = cs * t1 + sn * t2;
+        let on_boundary = self.on_boundary(triangle, bary);
+        if let Some(foot) = self.exact_foot(x, triangle, bary, normal) {
+            return Footpoint {
+                triangle,
+                bary,
+                on_boundary,
+                ..foot
+            };
+        }
         Footpoint {
             point,
             triangle,
@@ -394,8 +472,35 @@ impl Surface {
             k2,
             d1,
             d2: normal.cross(d1),
-            on_boundary: self.on_boundary(triangle, bary),
+            on_boundary,
         }
+    }
+
+    /// For a CAD model: the footpoint refined onto the exact face (Newton from the mesh footpoint), with the
+    /// exact normal turned to the mesh's side (`side`) and the exact curvatures, in internal units.
+    fn exact_foot(&self, x: DVec3, triangle: u32, bary: [f64; 3], side: DVec3) -> Option<Footpoint> {
+        let ex = self.exact.as_ref()?;
+        let nz = &self.normalization;
+        let t = self.mesh.triangles[triangle as usize];
+        let f = ex.refine(t, bary, nz.to_model(x))?;
+        let point = nz.to_internal(f.point);
+        // Curvatures scale inversely to lengths; on the other side they change sign and swap.
+        let s = nz.scale;
+        let (normal, k1, k2, d1, d2) = if f.normal.dot(side) >= 0.0 {
+            (f.normal, f.k1 * s, f.k2 * s, f.d1, f.d2)
+        } else {
+            (-f.normal, -f.k2 * s, -f.k1 * s, f.d2, f.d1)
+        };
+        Some(Footpoint {
+            point,
+            distance: point.distance(x),
+            normal,
+            k1,
+            k2,
+            d1,
+            d2,
+            ..Default::default()
+        })
     }
 
     /// Whether the point with barycentric coordinates `bary` in `triangle` lies on the surface boundary.

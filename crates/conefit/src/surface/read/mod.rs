@@ -64,6 +64,45 @@ impl fmt::Display for ReadError {
 
 impl std::error::Error for ReadError {}
 
+/// The CAD formats, read into a [`crate::surface::cad::CadModel`] rather than a mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum CadFormat {
+    Iges,
+    Step,
+}
+
+/// Whether `bytes` hold an IGES or STEP file: by content (STEP's "ISO-10303-21", IGES's 80-column records),
+/// or, for a file that looks like nothing, by the extension (.igs, .iges, .stp, .step), so that a damaged CAD
+/// file gets the CAD reader's diagnosis.
+pub fn cad_format(bytes: &[u8], path: &Path) -> Option<CadFormat> {
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    if trim_start(text).starts_with(b"ISO-10303-21") {
+        return Some(CadFormat::Step);
+    }
+    if looks_like_iges(bytes) {
+        return Some(CadFormat::Iges);
+    }
+    let known_mesh =
+        ply::is_magic(bytes) || stl::is_exact_binary_size(bytes) || starts_with_word(trim_start(text), b"solid");
+    match Hint::of(path) {
+        Hint::Iges if !known_mesh => Some(CadFormat::Iges),
+        Hint::Step if !known_mesh => Some(CadFormat::Step),
+        _ => None,
+    }
+}
+
+/// Reads a CAD model of the given format.
+pub fn read_cad_bytes(
+    bytes: &[u8],
+    path: &Path,
+    format: CadFormat,
+) -> Result<crate::surface::cad::CadModel, ReadError> {
+    match format {
+        CadFormat::Iges => iges::read_iges(bytes, path),
+        CadFormat::Step => step::read_step(bytes, path),
+    }
+}
+
 /// Reads a mesh file, detecting its format by content.
 pub fn read_mesh_file(path: &Path) -> Result<(RawMesh, Format), ReadError> {
     let bytes = std::fs::read(path).map_err(|e| ReadError {

@@ -1,0 +1,192 @@
+//! CAD input end to end: `conefit info` lists the faces of IGES and STEP models, `--faces` picks them, malformed
+//! files fail with the file and line, and `conefit fit` runs on the propeller face.
+
+mod common;
+use common::*;
+use serde_json::Value;
+
+fn info_json(args: &[&str]) -> Value {
+    let mut all = vec!["info", "--json"];
+    all.extend_from_slice(args);
+    let o = conefit(&all);
+    ok(&o);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn info_lists_the_faces_of_cad_models() {
+    let propeller = data("bladex_propeller_blade_upper.iges");
+    let p = propeller.to_str().unwrap();
+    // SOURCES.md: one type 128 surface, degree 3 x 2, 526 x 13 control points, under one type 144.
+    let j = info_json(&[p]);
+    let faces = j["faces"].as_array().unwrap();
+    assert_eq!(faces.len(), 1);
+    assert_eq!(faces[0]["degrees"], serde_json::json!([3, 2]));
+    assert_eq!(faces[0]["control_net"], serde_json::json!([526, 13]));
+    assert_eq!(faces[0]["used"], true);
+    assert!(faces[0]["kind"].as_str().unwrap().contains("144"));
+    // The area of the face and of its tessellation agree (chord 5e-5 of about 100 mm).
+    let (a_face, a_mesh) = (faces[0]["area"].as_f64().unwrap(), j["area"].as_f64().unwrap());
+    assert!((a_face - a_mesh).abs() < 1e-4 * a_face, "{a_face} {a_mesh}");
+    let text = stdout(&conefit(&["info", p]));
+    for needle in ["IGES", "unit MM", "face used  kind", "3 x 2", "526 x 13"] {
+        assert!(text.contains(needle), "missing {needle} in\n{text}");
+    }
+
+    // SOURCES.md: 92 faces; 47 B_SPLINE_SURFACE_WITH_KNOTS (18 bicubic, 29 cubic x linear), 1 rational, 23
+    // cylinders. Every B-spline face is used by default.
+    let impeller = data("turbo3d_kj66_impeller.step");
+    let i = impeller.to_str().unwrap();
+    let j = info_json(&[i]);
+    let faces = j["faces"].as_array().unwrap();
+    assert_eq!(faces.len(), 92);
+    let count = |f: &dyn Fn(&Value) -> bool| faces.iter().filter(|x| f(x)).count();
+    let degrees = |x: &Value, d: [u64; 2]| x["degrees"] == serde_json::json!(d);
+    assert_eq!(
+        count(&|x| x["kind"] == "B_SPLINE_SURFACE_WITH_KNOTS" && !x["rational"].as_bool().unwrap()),
+        47
+    );
+    assert_eq!(count(&|x| x["rational"] == true), 1);
+    assert_eq!(count(&|x| x["rational"] == false && degrees(x, [3, 3])), 18);
+    assert_eq!(count(&|x| degrees(x, [3, 1])), 29);
+    assert_eq!(count(&|x| x["kind"] == "CYLINDRICAL_SURFACE"), 23);
+    assert_eq!(count(&|x| x["used"] == true), 48);
+    for f in faces.iter().filter(|x| x["used"] == true) {
+        assert!(f["area"].as_f64().unwrap() > 0.0 && f["loops"].as_u64().unwrap() >= 1);
+    }
+    // --faces picks faces by index.
+    let j = info_json(&["--faces", "0,2", i]);
+    let used: Vec<u64> = j["faces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x["used"] == true)
+        .map(|x| x["index"].as_u64().unwrap())
+        .collect();
+    assert_eq!(used, vec![0, 2]);
+    let two = j["faces"][0]["area"].as_f64().unwrap() + j["faces"][2]["area"].as_f64().unwrap();
+    assert!((j["area"].as_f64().unwrap() - two).abs() < 1e-4 * two);
+}
+
+#[test]
+fn malformed_cad_files_name_the_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let iges = std::fs::read_to_string(data("bladex_propeller_blade_upper.iges")).unwrap();
+    let step = std::fs::read_to_string(data("turbo3d_kj66_impeller.step")).unwrap();
+    let edit_line = |text: &str, n: usize, f: &dyn Fn(&str) -> String| -> String {
+        text.lines()
+            .enumerate()
+            .map(|(i, l)| if i + 1 == n { f(l) } else { l.to_string() })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let step_line = step
+        .lines()
+        .position(|l| l.contains("B_SPLINE_SURFACE_WITH_KNOTS("))
+        .unwrap()
+        + 1;
+    let cases: Vec<(&str, String, String)> = vec![
+        // Cut in the middle of a record.
+        ("cut.iges", iges[..20000].to_string(), "cut.iges:247:".into()),
+        // A directory entry whose entity type is not a number.
+        (
+            "entry.iges",
+            edit_line(&iges, 30, &|l| format!("XXXXXXXX{}", &l[8..])),
+            "entry.iges:30:".into(),
+        ),
+        ("cut.step", step[..30000].to_string(), "cut.step:".into()),
+        (
+            "knots.step",
+            edit_line(&step, step_line, &|l| l.replacen("(4,3,3,4)", "(4,3,3,9)", 1)),
+            format!("knots.step:{step_line}:"),
+        ),
+        (
+            "reference.step",
+            edit_line(&step, step_line, &|l| l.replacen("#27,", "#999999,", 1)),
+            format!("reference.step:{step_line}:"),
+        ),
+        ("empty.step", String::new(), "empty.step".into()),
+        ("header.iges", "not an IGES file at all\n".into(), "header.iges".into()),
+    ];
+    for (name, text, needle) in &cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = dir.path().join(format!("out-{name}"));
+        for cmd in ["info", "fit"] {
+            let mut args = vec![cmd, path.to_str().unwrap()];
+            if cmd == "fit" {
+                args.extend(["--length", "10", "--radii", "1,2", "-o", out.to_str().unwrap()]);
+            }
+            let o = conefit(&args);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{cmd} {name}: {err}");
+            assert!(
+                err.contains(needle.as_str()),
+                "{cmd} {name}: expected {needle} in {err}"
+            );
+            assert!(!err.contains("panicked"), "{err}");
+            assert!(o.stdout.is_empty() || cmd == "fit", "{name}: printed {}", stdout(&o));
+        }
+        assert!(!out.exists(), "{name}: fit wrote {}", out.display());
+    }
+    // Faces that cannot be fitted, and face lists that do not parse.
+    let impeller = data("turbo3d_kj66_impeller.step");
+    let i = impeller.to_str().unwrap();
+    for (faces, code, needle) in [
+        ("3", 1, "face 3 is a PLANE"),
+        ("200", 1, "there is no face 200"),
+        ("x", 2, "not a face index"),
+        ("5-2", 2, "range"),
+    ] {
+        let o = conefit(&[
+            "lines",
+            i,
+            "--faces",
+            faces,
+            "--length",
+            "10",
+            "--radii",
+            "1,2",
+            "-o",
+            "/nonexistent/l.json",
+        ]);
+        assert_eq!(o.status.code(), Some(code), "--faces {faces}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "--faces {faces}: {}", stderr(&o));
+    }
+}
+
+/// The acceptance run: the propeller face with the paper's tool (L, c, w) = (0.2, 0.1, 0.02), normalised.
+#[test]
+fn fit_runs_on_the_propeller_face() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let propeller = data("bladex_propeller_blade_upper.iges");
+    let o = conefit(&[
+        "fit",
+        propeller.to_str().unwrap(),
+        "--normalized",
+        "--length",
+        "0.2",
+        "--slope",
+        "0.1",
+        "--width",
+        "0.02",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let r = json(&out.join("report.json"));
+    // Model units (mm) on the way out: the longest side of the face's box is about 103 mm.
+    let longest = (0..3)
+        .map(|k| r["surface"]["bbox_max"][k].as_f64().unwrap() - r["surface"]["bbox_min"][k].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!((longest - 103.16).abs() < 0.1, "{longest}");
+    assert!((r["tool"]["length"].as_f64().unwrap() - 0.2 * longest).abs() < 1e-9 * longest);
+    assert!((r["tolerance"].as_f64().unwrap() - 5e-4 * longest).abs() < 1e-9 * longest);
+    assert!((r["surface"]["area"].as_f64().unwrap() - 8289.2).abs() < 1.0);
+    assert!(r["patches"].is_array());
+    for name in ["report.html", "scene.glb", "surface-error.ply"] {
+        assert!(out.join(name).exists(), "{name}");
+    }
+}

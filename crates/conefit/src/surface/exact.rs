@@ -1,0 +1,159 @@
+//! CAD surfaces behind the same interface as meshes: the B-spline faces of a model are tessellated (for the
+//! segmentation, the BVH and the first guess of every footpoint) with a chord error well below the fitting
+//! tolerance, and every footpoint is then refined onto the exact B-spline by Newton's method from the mesh
+//! footpoint, with the exact normal and principal curvatures. Later stages see no difference but accuracy.
+
+use super::cad::CadModel;
+use super::nurbs::TrimmedSurface;
+use crate::geom::DVec3;
+use rayon::prelude::*;
+
+/// Default chord error of the tessellation, relative to the longest side of the model's bounding box: a tenth
+/// of the default fitting tolerance (5e-4). The mesh serves the segmentation, the search tree and the first
+/// guess of each footpoint; the footpoints themselves are exact.
+pub const CHORD: f64 = 5e-5;
+
+/// The exact faces behind a tessellated surface and, for every mesh vertex, where it lies on them (model
+/// units).
+#[derive(Clone, Debug)]
+pub struct ExactGeometry {
+    /// The faces used, with the index each has in the model (its --faces index).
+    pub faces: Vec<(usize, TrimmedSurface)>,
+    /// For every mesh vertex (after welding): the face (index into `faces`) and its (u, v).
+    pub vertex_param: Vec<(u32, [f64; 2])>,
+}
+
+/// The exact geometry at a footpoint, model units.
+#[derive(Clone, Copy, Debug)]
+pub struct ExactFoot {
+    pub point: DVec3,
+    pub normal: DVec3,
+    pub k1: f64,
+    pub k2: f64,
+    pub d1: DVec3,
+    pub d2: DVec3,
+}
+
+/// Why the faces of a model cannot become a surface.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FaceError {
+    #[error("the model has no B-spline face to fit (its {0} faces are of other kinds)")]
+    NoBSplineFace(usize),
+    #[error("there is no face {index}: the model has {count} faces (0 to {last})", last = count.saturating_sub(1))]
+    NoSuchFace { index: usize, count: usize },
+    #[error("face {index} is a {kind}: only B-spline faces can be fitted")]
+    NotBSpline { index: usize, kind: String },
+    #[error("face {index} has no triangles after tessellation (its trimmed region is empty)")]
+    Empty { index: usize },
+}
+
+/// The tessellation of a model's faces: a soup of positions (model units) and triangles, with the face and
+/// (u, v) of every position.
+pub struct TessellatedModel {
+    pub positions: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub parts: ExactParts,
+}
+
+/// The faces used and, per input position, the face (index into `faces`) and (u, v) it lies at.
+pub struct ExactParts {
+    pub params: Vec<(u32, [f64; 2])>,
+    pub faces: Vec<(usize, TrimmedSurface)>,
+}
+
+/// Tessellates the chosen faces (default: every B-spline face) with the chord error `chord_rel` times the
+/// longest side of their control points' bounding box.
+pub fn tessellate_model(
+    model: &CadModel,
+    chosen: Option<&[usize]>,
+    chord_rel: f64,
+) -> Result<TessellatedModel, FaceError> {
+    let indices: Vec<usize> = match chosen {
+        Some(list) => list.to_vec(),
+        None => (0..model.faces.len())
+            .filter(|&i| model.faces[i].geometry.is_some())
+            .collect(),
+    };
+    if indices.is_empty() {
+        return Err(FaceError::NoBSplineFace(model.faces.len()));
+    }
+    let mut faces = Vec::with_capacity(indices.len());
+    for &i in &indices {
+        let face = model.faces.get(i).ok_or(FaceError::NoSuchFace {
+            index: i,
+            count: model.faces.len(),
+        })?;
+        let geometry = face.geometry.clone().ok_or_else(|| FaceError::NotBSpline {
+            index: i,
+            kind: face.kind.clone(),
+        })?;
+        faces.push((i, geometry));
+    }
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for (_, f) in &faces {
+        for p in &f.surface.ctrl {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let chord = chord_rel * (hi - lo).max_element().max(1e-300);
+    let meshes: Vec<_> = faces.par_iter().map(|(_, f)| f.tessellate(chord)).collect();
+    let (mut positions, mut triangles, mut params) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, m) in meshes.into_iter().enumerate() {
+        if m.triangles.is_empty() {
+            return Err(FaceError::Empty { index: faces[k].0 });
+        }
+        let base = positions.len() as u32;
+        positions.extend_from_slice(&m.positions);
+        params.extend(m.uv.iter().map(|uv| (k as u32, *uv)));
+        triangles.extend(m.triangles.iter().map(|t| t.map(|v| v + base)));
+    }
+    Ok(TessellatedModel {
+        positions,
+        triangles,
+        parts: ExactParts { params, faces },
+    })
+}
+
+impl ExactGeometry {
+    /// The exact footpoint of `x` (model units) near the mesh footpoint with barycentric weights `bary` in the
+    /// triangle whose vertices are `corners`: Newton on the face from the interpolated (u, v). None when the
+    /// corners lie on different faces, or Newton ends outside the trimmed face (then the mesh footpoint,
+    /// which lies on the face's boundary, stands).
+    pub fn refine(&self, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<ExactFoot> {
+        let p = corners.map(|v| self.vertex_param[v as usize]);
+        if p[0].0 != p[1].0 || p[0].0 != p[2].0 {
+            return None;
+        }
+        let (_, face) = &self.faces[p[0].0 as usize];
+        let uv = [0, 1].map(|k| bary[0] * p[0].1[k] + bary[1] * p[1].1[k] + bary[2] * p[2].1[k]);
+        let c = face.surface.closest_point(x, uv);
+        if !c.point.is_finite() || !face.contains(c.uv) {
+            return None;
+        }
+        let g = face.surface.geometry_at(c.uv[0], c.uv[1], face.reversed)?;
+        Some(ExactFoot {
+            point: c.point,
+            normal: g.normal,
+            k1: g.k1,
+            k2: g.k2,
+            d1: g.d1,
+            d2: g.d2,
+        })
+    }
+
+    /// The exact normal and curvature at vertex `v` (model units).
+    pub fn at_vertex(&self, v: u32) -> Option<ExactFoot> {
+        let (f, uv) = self.vertex_param[v as usize];
+        let (_, face) = &self.faces[f as usize];
+        let g = face.surface.geometry_at(uv[0], uv[1], face.reversed)?;
+        Some(ExactFoot {
+            point: g.point,
+            normal: g.normal,
+            k1: g.k1,
+            k2: g.k2,
+            d1: g.d1,
+            d2: g.d2,
+        })
+    }
+}
