@@ -1,0 +1,181 @@
+//! Loops on a surface that closes on itself: shifted into the domain and clipped where they straddle the seam,
+//! or cut at the seam and joined where they wind around it.
+
+use super::trim::{signed_area, RawLoop, Trimmer};
+
+impl<'m, 's> Trimmer<'m, 's> {
+    /// A loop that does not wind around the surface, in the domain: shifted by whole periods along closed
+    /// directions, and where it straddles a seam, clipped into two pieces (one at each side of the seam; even-odd
+    /// over all loops they bound the same region). Pieces of no area are dropped.
+    pub(super) fn split_into_domain(&self, pts: Vec<[f64; 2]>) -> Vec<Vec<[f64; 2]>> {
+        let mut pieces = vec![pts];
+        for d in 0..2 {
+            if !self.surf.closed[d] {
+                continue;
+            }
+            let (lo, hi, p) = (self.surf.lo[d], self.surf.hi[d], self.surf.period(d));
+            let mut next = Vec::new();
+            for mut piece in pieces {
+                let min = piece.iter().map(|q| q[d]).fold(f64::INFINITY, f64::min);
+                let k = ((lo - 1e-9 * p - min) / p).ceil();
+                for q in &mut piece {
+                    q[d] += k * p;
+                }
+                let max = piece.iter().map(|q| q[d]).fold(f64::NEG_INFINITY, f64::max);
+                if max <= hi + 1e-6 * p {
+                    next.push(piece);
+                    continue;
+                }
+                let shifted: Vec<[f64; 2]> = piece
+                    .iter()
+                    .map(|q| if d == 0 { [q[0] - p, q[1]] } else { [q[0], q[1] - p] })
+                    .collect();
+                for part in [&piece, &shifted] {
+                    let clipped = clip_half(&clip_half(part, d, lo, true), d, hi, false);
+                    next.push(clipped);
+                }
+            }
+            pieces = next;
+        }
+        let domain_area = self.surf.period(0) * self.surf.period(1);
+        pieces
+            .into_iter()
+            .map(|p| self.clamp_to_domain(p))
+            .filter(|p| p.len() >= 3 && signed_area(p).abs() > 1e-9 * domain_area)
+            .collect()
+    }
+
+    /// A loop that goes once around closed direction d (sense s = +-1), cut at the seam: a path from one side
+    /// of the domain to the other.
+    fn cut_at_seam(&self, pts: &[[f64; 2]], d: usize, s: i64) -> Option<Vec<[f64; 2]>> {
+        let (lo, hi, per) = (self.surf.lo[d], self.surf.hi[d], self.surf.period(d));
+        let sf = s as f64;
+        let n = pts.len();
+        let at = |i: usize| {
+            let mut q = pts[i % n];
+            q[d] += (i / n) as f64 * sf * per;
+            q
+        };
+        let v0 = pts.first()?[d];
+        let c = if s > 0 {
+            lo + ((v0 - lo) / per).ceil() * per
+        } else {
+            lo + ((v0 - lo) / per).floor() * per
+        };
+        // Progress along the sense of the loop.
+        let prog = |q: [f64; 2]| sf * q[d];
+        let (c0, c1) = (sf * c, sf * (c + sf * per));
+        let lerp = |a: [f64; 2], b: [f64; 2], level: f64| {
+            let (pa, pb) = (prog(a), prog(b));
+            let f = if pb != pa {
+                ((level - pa) / (pb - pa)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f]
+        };
+        let mut out = Vec::new();
+        let mut started = false;
+        for i in 0..2 * n {
+            let (a, b) = (at(i), at(i + 1));
+            if !started {
+                if prog(b) >= c0 {
+                    started = true;
+                    out.push(lerp(a, b, c0));
+                } else {
+                    continue;
+                }
+            }
+            if prog(b) >= c1 {
+                out.push(lerp(a, b, c1));
+                let shift = if s > 0 { lo - c } else { hi - c };
+                for q in &mut out {
+                    q[d] += shift;
+                }
+                return Some(self.clamp_to_domain(out));
+            }
+            out.push(b);
+        }
+        None
+    }
+
+    fn clamp_to_domain(&self, mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+        for q in &mut pts {
+            for d in 0..2 {
+                q[d] = q[d].clamp(self.surf.lo[d], self.surf.hi[d]);
+            }
+        }
+        pts.dedup();
+        pts
+    }
+
+    /// Joins the loops that wind once around a closed direction into one loop in the domain: two opposite
+    /// ones (a band) side by side, a single one (a cap) with the side of the domain its interior lies on.
+    pub(super) fn join_wrapping(&self, loops: Vec<RawLoop>, same_sense: bool) -> Result<Vec<[f64; 2]>, String> {
+        let dims: Vec<usize> = (0..2).filter(|&d| loops.iter().any(|l| l.wraps[d] != 0)).collect();
+        let [d] = dims[..] else {
+            return Err("loops wind around the surface in both directions".into());
+        };
+        let e = 1 - d;
+        let mut paths = Vec::new();
+        for l in &loops {
+            let s = l.wraps[d];
+            if s.abs() != 1 || l.wraps[e] != 0 {
+                return Err(format!("a loop winds around the surface {s} times"));
+            }
+            let path = self
+                .cut_at_seam(&l.pts, d, s)
+                .ok_or("a loop could not be cut at the seam")?;
+            paths.push((path, s));
+        }
+        match &paths[..] {
+            [(a, sa), (b, sb)] if sa != sb => {
+                let (a, b) = if *sa > 0 { (a, b) } else { (b, a) };
+                Ok(a.iter().chain(b.iter()).copied().collect())
+            }
+            [(a, s)] => {
+                // STEP: the face lies to the left of its loops seen from the face's normal; in (u, v) that is
+                // the left when same_sense, the right otherwise.
+                let left_is_low = (d == 1) == (*s > 0);
+                let low = left_is_low == same_sense;
+                let side = if low { self.surf.lo[e] } else { self.surf.hi[e] };
+                let (start, end) = if *s > 0 {
+                    (self.surf.lo[d], self.surf.hi[d])
+                } else {
+                    (self.surf.hi[d], self.surf.lo[d])
+                };
+                let mut out = a.clone();
+                let mut corner = [0.0; 2];
+                (corner[e], corner[d]) = (side, end);
+                out.push(corner);
+                (corner[e], corner[d]) = (side, start);
+                out.push(corner);
+                Ok(out)
+            }
+            _ => Err(format!(
+                "{} loops wind around the closed surface; only a band (two opposite ones) or a cap (one) is handled",
+                paths.len()
+            )),
+        }
+    }
+}
+
+/// The part of a polygon with q[d] >= bound (`above`) or <= bound (Sutherland-Hodgman).
+fn clip_half(pts: &[[f64; 2]], d: usize, bound: f64, above: bool) -> Vec<[f64; 2]> {
+    let inside = |q: &[f64; 2]| if above { q[d] >= bound } else { q[d] <= bound };
+    let n = pts.len();
+    let mut out = Vec::with_capacity(n + 2);
+    for i in 0..n {
+        let (a, b) = (pts[i], pts[(i + 1) % n]);
+        if inside(&a) {
+            out.push(a);
+        }
+        if inside(&a) != inside(&b) {
+            let f = (bound - a[d]) / (b[d] - a[d]);
+            let mut q = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f];
+            q[d] = bound;
+            out.push(q);
+        }
+    }
+    out
+}
