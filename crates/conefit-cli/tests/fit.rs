@@ -116,6 +116,12 @@ fn fit(mesh: &Path, out: &Path, tool: &[&str]) -> Value {
         for (a, b) in &axis {
             assert!(((*b - *a).length() - l).abs() < 1e-6 * l, "|q - p| must be L");
         }
+        if p["selected"].as_bool().unwrap() {
+            assert!(
+                p["within_tolerance"].as_bool().unwrap(),
+                "a patch outside the tolerance was selected"
+            );
+        }
         let area = p["area_fraction"].as_f64().unwrap();
         assert!(area <= last_area, "patches must come largest first");
         last_area = area;

@@ -86,7 +86,8 @@ pub struct Atlas {
     pub seeds_skipped: usize,
     /// The patches, largest covered area first.
     pub patches: Vec<patches::Patch>,
-    /// Indices into `patches` chosen by the greedy selection, in pick order.
+    /// Indices into `patches` chosen by the greedy selection (Sec. 5) among the patches within the tolerance
+    /// everywhere, in pick order.
     pub selected: Vec<usize>,
     /// Area fractions covered by all patches and by the selected ones.
     pub coverage: f64,
@@ -147,7 +148,14 @@ pub fn fit_with_progress(
     found.sort_by(|a, b| b.coverage.area.total_cmp(&a.coverage.area));
     let covers: Vec<&evaluate::Coverage> = found.iter().map(|p| &p.coverage).collect();
     let coverage = evaluate::union_fraction(&samples, &covers);
-    let selected = evaluate::select(&samples, &covers, params.min_selected_gain);
+    // Only patches within the tolerance at every error sample are candidates: a toolpath that gouges or leaves
+    // material beyond the tolerance somewhere is reported but never chosen.
+    let eligible: Vec<usize> = (0..found.len()).filter(|&i| found[i].within_tolerance).collect();
+    let eligible_covers: Vec<&evaluate::Coverage> = eligible.iter().map(|&i| covers[i]).collect();
+    let selected: Vec<usize> = evaluate::select(&samples, &eligible_covers, params.min_selected_gain)
+        .into_iter()
+        .map(|k| eligible[k])
+        .collect();
     let chosen: Vec<&evaluate::Coverage> = selected.iter().map(|&i| covers[i]).collect();
     let selected_coverage = evaluate::union_fraction(&samples, &chosen);
     Atlas {
