@@ -1,6 +1,6 @@
 use crate::tool_args::SurfaceArgs;
 use crate::Failure;
-use conefit::surface::info::SurfaceInfo;
+use conefit::surface::info::{model_info, FaceInfo, SurfaceInfo};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -12,13 +12,36 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), Failure> {
-    let surface = a.input.open()?;
+    let surface = match a.input.open_surface() {
+        Ok(s) => s,
+        Err(e) if a.input.faces.is_none() && e.is_no_bspline_face() => return model_only(&a),
+        Err(e) => return Err(Failure::io(e)),
+    };
     let info = SurfaceInfo::of(&surface);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&info).map_err(Failure::io)?);
     } else {
         print!("{}", text(&info));
     }
+    Ok(())
+}
+
+/// A CAD model with no B-spline face: its faces alone (nothing for `lines` or `fit`).
+fn model_only(a: &Args) -> Result<(), Failure> {
+    let Some(m) = model_info(&a.input.surface).map_err(Failure::io)? else {
+        return Err(Failure::io("not a CAD model"));
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&m).map_err(Failure::io)?);
+        return Ok(());
+    }
+    let mut s = format!("{:<20} {}\n{:<20} {}\n", "file", m.path, "format", m.format);
+    for w in &m.warnings {
+        s.push_str(&format!("{:<20} {w}\n", "warning"));
+    }
+    s.push_str("no B-spline face: nothing for `conefit lines` or `conefit fit` to work on\n");
+    s.push_str(&face_table(&m.faces));
+    print!("{s}");
     Ok(())
 }
 
@@ -89,13 +112,20 @@ fn text(i: &SurfaceInfo) -> String {
     for w in &i.warnings {
         line("warning", w.clone());
     }
-    if !i.faces.is_empty() {
-        let w = i.faces.iter().map(|f| f.kind.chars().count()).max().unwrap_or(0).max(4);
+    s.push_str(&face_table(&i.faces));
+    s
+}
+
+/// The faces of a CAD model as a table (nothing for a mesh).
+fn face_table(faces: &[FaceInfo]) -> String {
+    let mut s = String::new();
+    if !faces.is_empty() {
+        let w = faces.iter().map(|f| f.kind.chars().count()).max().unwrap_or(0).max(4);
         s.push_str(&format!(
             "\n{:>5} {:>4}  {:<w$} {:>8} {:>11} {:>5} {:>14}  {}\n",
             "face", "used", "kind", "degrees", "control net", "loops", "area", "id"
         ));
-        for f in &i.faces {
+        for f in faces {
             let pair = |p: Option<[usize; 2]>| p.map_or("-".to_string(), |[a, b]| format!("{a} x {b}"));
             s.push_str(&format!(
                 "{:>5} {:>4}  {:<w$} {:>8} {:>11} {:>5} {:>14}  {}\n",

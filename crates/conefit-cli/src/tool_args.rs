@@ -67,6 +67,11 @@ pub fn parse_faces(s: &str) -> Result<FaceList, String> {
 impl SurfaceArgs {
     /// Reads and prepares the surface (exit code 1 when it cannot be read).
     pub fn open(&self) -> Result<Surface, Failure> {
+        self.open_surface().map_err(Failure::io)
+    }
+
+    /// Reads and prepares the surface, with the library's error.
+    pub fn open_surface(&self) -> Result<Surface, conefit::surface::SurfaceError> {
         Surface::open(
             &self.surface,
             &SurfaceOptions {
@@ -76,7 +81,6 @@ impl SurfaceArgs {
                 ..Default::default()
             },
         )
-        .map_err(Failure::io)
     }
 }
 

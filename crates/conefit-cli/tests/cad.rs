@@ -68,6 +68,48 @@ fn info_lists_the_faces_of_cad_models() {
     assert!((j["area"].as_f64().unwrap() - two).abs() < 1e-4 * two);
 }
 
+/// A model of planes and cylinders only: `info` lists its faces, `lines` and `fit` refuse it and write nothing.
+#[test]
+fn a_model_without_b_spline_faces_is_listed_and_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("planes.step");
+    std::fs::write(
+        &path,
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('t'),'2;1');\nFILE_NAME('t','2024-01-01T00:00:00',('me'),(''),'','','');\n\
+         FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n#1=CARTESIAN_POINT('',(0.,0.,0.));\n\
+         #2=DIRECTION('',(0.,0.,1.));\n#3=DIRECTION('',(1.,0.,0.));\n#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);\n\
+         #5=PLANE('',#4);\n#6=CYLINDRICAL_SURFACE('',#4,3.);\n#7=ADVANCED_FACE('',(),#5,.F.);\n\
+         #8=ADVANCED_FACE('',(),#6,.T.);\nENDSEC;\nEND-ISO-10303-21;\n",
+    )
+    .unwrap();
+    let p = path.to_str().unwrap();
+    let o = conefit(&["info", p]);
+    ok(&o);
+    let text = stdout(&o);
+    assert!(
+        text.contains("no B-spline face") && text.contains("PLANE") && text.contains("CYLINDRICAL_SURFACE"),
+        "{text}"
+    );
+    let j = info_json(&[p]);
+    assert_eq!(j["faces"].as_array().unwrap().len(), 2);
+    let out = dir.path().join("out");
+    for cmd in ["lines", "fit"] {
+        let o = conefit(&[
+            cmd,
+            p,
+            "--length",
+            "1",
+            "--radii",
+            "0.1,0.2",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {}", stderr(&o));
+        assert!(stderr(&o).contains("no B-spline face"), "{cmd}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
+
 #[test]
 fn malformed_cad_files_name_the_file_and_line() {
     let dir = tempfile::tempdir().unwrap();

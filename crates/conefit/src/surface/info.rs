@@ -109,9 +109,8 @@ impl SurfaceInfo {
     }
 }
 
-/// The faces of a CAD surface's model (none for a mesh); areas of the B-spline faces computed in parallel.
+/// The faces of a CAD surface's model (none for a mesh).
 fn faces(s: &Surface) -> Vec<FaceInfo> {
-    use rayon::prelude::*;
     let Some((_, model)) = &s.source.cad else {
         return Vec::new();
     };
@@ -120,6 +119,47 @@ fn faces(s: &Surface) -> Vec<FaceInfo> {
         .as_ref()
         .map(|e| e.faces.iter().map(|f| f.0).collect())
         .unwrap_or_default();
+    face_list(model, &used)
+}
+
+/// What `conefit info` can say of a CAD model none of whose faces can become a surface (no B-spline face).
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelInfo {
+    pub path: String,
+    pub format: String,
+    pub warnings: Vec<String>,
+    pub faces: Vec<FaceInfo>,
+}
+
+/// Reads a CAD file for its faces alone: `Ok(None)` when the file is not a CAD model.
+pub fn model_info(path: &std::path::Path) -> Result<Option<ModelInfo>, super::read::ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| super::read::ReadError {
+        path: path.to_path_buf(),
+        location: None,
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let Some(format) = super::read::cad_format(&bytes, path) else {
+        return Ok(None);
+    };
+    let model = super::read::read_cad_bytes(&bytes, path, format)?;
+    Ok(Some(ModelInfo {
+        path: path.display().to_string(),
+        format: {
+            let name = match format {
+                super::read::CadFormat::Iges => "IGES",
+                super::read::CadFormat::Step => "STEP",
+            };
+            let unit = model.unit.as_deref().map(|u| format!("unit {u}, ")).unwrap_or_default();
+            format!("{name} ({unit}{} faces, none a B-spline surface)", model.faces.len())
+        },
+        warnings: model.warnings.clone(),
+        faces: face_list(&model, &[]),
+    }))
+}
+
+/// Every face of `model`, those in `used` marked; areas of the B-spline faces computed in parallel.
+pub fn face_list(model: &super::cad::CadModel, used: &[usize]) -> Vec<FaceInfo> {
+    use rayon::prelude::*;
     model
         .faces
         .par_iter()

@@ -72,6 +72,20 @@ pub enum SurfaceError {
     NoExtent { path: String },
 }
 
+impl SurfaceError {
+    /// The file is a CAD model without a B-spline face: nothing to make a surface of (its faces can still be
+    /// listed, [`info::model_info`]).
+    pub fn is_no_bspline_face(&self) -> bool {
+        matches!(
+            self,
+            SurfaceError::Faces {
+                source: exact::FaceError::NoBSplineFace(_),
+                ..
+            }
+        )
+    }
+}
+
 /// The map between the model's units and the internal normalised frame: model = center + scale * internal.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Normalization {
