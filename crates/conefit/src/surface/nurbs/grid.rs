@@ -24,8 +24,9 @@ pub(super) struct Cells {
 
 /// Margin on the sampled second-derivative maxima.
 const SAFETY: f64 = 1.25;
-/// Most edge-length ratio of a grid cell in a direction refined for the chord.
-const ASPECT: f64 = 4.0;
+/// Most edge-length ratio of a grid cell in a direction refined for the chord (long thin cells along a tight
+/// radius such as a blade's leading edge: the tensor grid would otherwise carry that spacing across the face).
+const ASPECT: f64 = 16.0;
 
 fn breakpoints(knots: &[f64], p: usize, n: usize) -> (Vec<f64>, Vec<usize>) {
     let mut b = vec![knots[p]];

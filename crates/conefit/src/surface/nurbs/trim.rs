@@ -58,7 +58,7 @@ impl TrimmedSurface {
     /// How: the second derivatives are sampled in every knot cell ((p + 3) x (q + 3) points, at least 5 x 5, at
     /// most 12 x 12, 4 x 4 beyond 100 000 cells; plus 25%), and each knot span gets uniform grid lines such that
     /// (M_uu h_u^2 + 2 M_uv h_u h_v + M_vv h_v^2) / 8 <= chord in each of its cells (and, where one direction is
-    /// refined, the other's edges are at most 4 times longer in space). Untrimmed (no loop, or one along the
+    /// refined, the other's edges are at most 16 times longer in space). Untrimmed (no loop, or one along the
     /// domain's boundary): that grid, two triangles a cell. Trimmed: a constrained Delaunay triangulation (spade)
     /// in (u, v) whose constraints are the loops (clamped into the domain, simplified within 5% of the chord,
     /// cut at knot lines and to the grid spacing, graded along each loop to at most
