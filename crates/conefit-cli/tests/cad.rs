@@ -195,6 +195,12 @@ fn malformed_cad_files_name_the_file_and_line() {
         assert_eq!(o.status.code(), Some(code), "--faces {faces}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "--faces {faces}: {}", stderr(&o));
     }
+    // Chords that are not a fraction of the model.
+    for chord in ["0", "-1e-4", "0.5", "nan", "x"] {
+        let o = conefit(&["info", i, &format!("--chord={chord}")]);
+        assert_eq!(o.status.code(), Some(2), "--chord {chord}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--chord"), "--chord {chord}: {}", stderr(&o));
+    }
 }
 
 /// The acceptance run: the propeller face with the paper's tool (L, c, w) = (0.2, 0.1, 0.02), normalised.

@@ -4,7 +4,7 @@
 //! footpoint, with the exact normal and principal curvatures. Later stages see no difference but accuracy.
 
 use super::cad::CadModel;
-use super::nurbs::TrimmedSurface;
+use super::nurbs::{LocalGeometry, TrimmedSurface};
 use crate::geom::DVec3;
 use rayon::prelude::*;
 
@@ -21,17 +21,6 @@ pub struct ExactGeometry {
     pub faces: Vec<(usize, TrimmedSurface)>,
     /// For every mesh vertex (after welding): the face (index into `faces`) and its (u, v).
     pub vertex_param: Vec<(u32, [f64; 2])>,
-}
-
-/// The exact geometry at a footpoint, model units.
-#[derive(Clone, Copy, Debug)]
-pub struct ExactFoot {
-    pub point: DVec3,
-    pub normal: DVec3,
-    pub k1: f64,
-    pub k2: f64,
-    pub d1: DVec3,
-    pub d2: DVec3,
 }
 
 /// Why the faces of a model cannot become a surface.
@@ -120,7 +109,7 @@ impl ExactGeometry {
     /// triangle whose vertices are `corners`: Newton on the face from the interpolated (u, v). None when the
     /// corners lie on different faces, or Newton ends outside the trimmed face (then the mesh footpoint,
     /// which lies on the face's boundary, stands).
-    pub fn refine(&self, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<ExactFoot> {
+    pub fn refine(&self, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<LocalGeometry> {
         let p = corners.map(|v| self.vertex_param[v as usize]);
         if p[0].0 != p[1].0 || p[0].0 != p[2].0 {
             return None;
@@ -132,28 +121,13 @@ impl ExactGeometry {
             return None;
         }
         let g = face.surface.geometry_at(c.uv[0], c.uv[1], face.reversed)?;
-        Some(ExactFoot {
-            point: c.point,
-            normal: g.normal,
-            k1: g.k1,
-            k2: g.k2,
-            d1: g.d1,
-            d2: g.d2,
-        })
+        Some(LocalGeometry { point: c.point, ..g })
     }
 
     /// The exact normal and curvature at vertex `v` (model units).
-    pub fn at_vertex(&self, v: u32) -> Option<ExactFoot> {
+    pub fn at_vertex(&self, v: u32) -> Option<LocalGeometry> {
         let (f, uv) = self.vertex_param[v as usize];
         let (_, face) = &self.faces[f as usize];
-        let g = face.surface.geometry_at(uv[0], uv[1], face.reversed)?;
-        Some(ExactFoot {
-            point: g.point,
-            normal: g.normal,
-            k1: g.k1,
-            k2: g.k2,
-            d1: g.d1,
-            d2: g.d2,
-        })
+        face.surface.geometry_at(uv[0], uv[1], face.reversed)
     }
 }
