@@ -1,77 +1,10 @@
-//! Evaluation (private: enough for projecting edges; the surface type's own methods are for its users): B-spline
-//! basis functions, curve points and parameters, and a face's surface with its seams and the projection onto
-//! it.
+//! Evaluation for projecting edges: curve points and parameters (B-splines through [`nurbs_curve_point`]), and a
+//! face's surface (evaluated by [`NurbsSurface`]) with its seams and the projection onto it.
 
-use super::geometry::{bbox_diagonal, Curve, Spline, NB};
+use super::geometry::{bbox_diagonal, Curve, Spline};
 use crate::geom::DVec3;
-use crate::surface::nurbs::NurbsSurface;
+use crate::surface::nurbs::{nurbs_curve_point, NurbsSurface};
 use std::f64::consts::TAU;
-
-/// The span i (degree <= i < count) with knots[i] <= t < knots[i + 1], t clamped to the domain.
-pub(super) fn find_span(knots: &[f64], p: usize, count: usize, t: f64) -> usize {
-    let (lo, hi) = (knots[p], knots[count]);
-    if !(t < hi) {
-        let mut s = count - 1;
-        while s > p && !(knots[s] < knots[s + 1]) {
-            s -= 1;
-        }
-        return s;
-    }
-    let t = t.max(lo);
-    let (mut a, mut b) = (p, count);
-    while b - a > 1 {
-        let m = (a + b) / 2;
-        if t < knots[m] {
-            b = m;
-        } else {
-            a = m;
-        }
-    }
-    a
-}
-
-/// The p + 1 non-zero basis functions at t of the span (Piegl and Tiller, A2.2).
-pub(super) fn basis(knots: &[f64], p: usize, span: usize, t: f64, n: &mut [f64; NB]) {
-    let mut left = [0.0; NB];
-    let mut right = [0.0; NB];
-    n[0] = 1.0;
-    for j in 1..=p {
-        left[j] = t - knots[span + 1 - j];
-        right[j] = knots[span + j] - t;
-        let mut saved = 0.0;
-        for r in 0..j {
-            let den = right[r + 1] + left[j - r];
-            let tmp = if den != 0.0 { n[r] / den } else { 0.0 };
-            n[r] = saved + right[r + 1] * tmp;
-            saved = left[j - r] * tmp;
-        }
-        n[j] = saved;
-    }
-}
-
-/// Basis functions and their first derivatives.
-pub(super) fn basis_d1(knots: &[f64], p: usize, span: usize, t: f64, n: &mut [f64; NB], d: &mut [f64; NB]) {
-    basis(knots, p, span, t, n);
-    let mut low = [0.0; NB];
-    basis(knots, p - 1, span, t, &mut low);
-    for j in 0..=p {
-        let i = span - p + j;
-        let mut v = 0.0;
-        if j >= 1 {
-            let den = knots[i + p] - knots[i];
-            if den > 0.0 {
-                v += low[j - 1] / den;
-            }
-        }
-        if j < p {
-            let den = knots[i + p + 1] - knots[i + 1];
-            if den > 0.0 {
-                v -= low[j] / den;
-            }
-        }
-        d[j] = p as f64 * v;
-    }
-}
 
 impl Spline {
     pub(super) fn range(&self) -> (f64, f64) {
@@ -85,22 +18,7 @@ impl Spline {
             None => t,
         }
         .clamp(lo, hi);
-        let p = self.degree;
-        let span = find_span(&self.knots, p, self.ctrl.len(), t);
-        let mut n = [0.0; NB];
-        basis(&self.knots, p, span, t, &mut n);
-        let (mut acc, mut w) = (DVec3::ZERO, 0.0);
-        for j in 0..=p {
-            let k = span - p + j;
-            let wk = self.weights.as_ref().map_or(1.0, |ws| ws[k]) * n[j];
-            acc += self.ctrl[k] * wk;
-            w += wk;
-        }
-        if w != 0.0 {
-            acc / w
-        } else {
-            acc
-        }
+        nurbs_curve_point(self.degree, &self.knots, &self.ctrl, self.weights.as_deref(), t)
     }
 }
 
@@ -184,36 +102,9 @@ impl<'a> Surf<'a> {
 
     /// S, S_u, S_v.
     fn eval_d1(&self, uv: [f64; 2]) -> (DVec3, DVec3, DVec3) {
-        let s = self.s;
         let [u, v] = self.wrap(uv);
-        let (pu, pv) = (s.degree_u, s.degree_v);
-        let su = find_span(&s.knots_u, pu, s.count_u, u);
-        let sv = find_span(&s.knots_v, pv, s.count_v, v);
-        let (mut nu, mut du, mut nv, mut dv) = ([0.0; NB], [0.0; NB], [0.0; NB], [0.0; NB]);
-        basis_d1(&s.knots_u, pu, su, u, &mut nu, &mut du);
-        basis_d1(&s.knots_v, pv, sv, v, &mut nv, &mut dv);
-        let (mut a, mut au, mut av) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-        let (mut w, mut wu, mut wv) = (0.0, 0.0, 0.0);
-        for i in 0..=pu {
-            let row = (su - pu + i) * s.count_v;
-            for j in 0..=pv {
-                let k = row + sv - pv + j;
-                let wk = s.weights.as_ref().map_or(1.0, |ws| ws[k]);
-                let p = s.ctrl[k] * wk;
-                let (b, bu, bv) = (nu[i] * nv[j], du[i] * nv[j], nu[i] * dv[j]);
-                a += p * b;
-                au += p * bu;
-                av += p * bv;
-                w += wk * b;
-                wu += wk * bu;
-                wv += wk * bv;
-            }
-        }
-        if w == 0.0 {
-            return (a, au, av);
-        }
-        let p = a / w;
-        (p, (au - p * wu) / w, (av - p * wv) / w)
+        let d = self.s.derivatives(u, v);
+        (d.point, d.du, d.dv)
     }
 
     /// The closest point to x near `start` (damped Gauss-Newton): its (u, v), unwrapped along closed

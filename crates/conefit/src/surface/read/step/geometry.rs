@@ -9,7 +9,6 @@ use crate::surface::nurbs::NurbsSurface;
 
 /// The highest B-spline degree read (real files stay below 10); higher ones are listed without geometry.
 const MAX_DEGREE: usize = 25;
-pub(super) const NB: usize = MAX_DEGREE + 1;
 
 impl Model {
     /// The instance `id` as one of the simple entity types `names`, which `from` refers to as its `what`.

@@ -2,8 +2,8 @@
 //! test impeller, and on small files with seams and PCURVEs).
 
 use super::entity::Args;
-use super::eval::{basis, basis_d1, find_span, Surf};
-use super::geometry::{bspline_parts, knot_vector, Curve, NB};
+use super::eval::Surf;
+use super::geometry::{bspline_parts, knot_vector, Curve};
 use super::lexer::{Lexer, Tok};
 use super::parser::{parse, Param};
 use super::trim::{signed_area, CHORD};
@@ -211,33 +211,6 @@ fn knot_forms() {
         2,
     );
     assert!(e.unwrap_err().message.contains("no parameter range"));
-}
-
-#[test]
-fn basis_partition_and_derivative() {
-    let knots = [0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.7, 1.0, 1.0, 1.0, 1.0];
-    let (p, count) = (3, 7);
-    for k in 0..=50 {
-        let t = k as f64 / 50.0;
-        let span = find_span(&knots, p, count, t);
-        assert!(knots[span] <= t && (t < knots[span + 1] || t == 1.0) && knots[span] < knots[span + 1]);
-        let (mut n, mut d) = ([0.0; NB], [0.0; NB]);
-        basis_d1(&knots, p, span, t, &mut n, &mut d);
-        assert!((n[..=p].iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        assert!(d[..=p].iter().sum::<f64>().abs() < 1e-9);
-        // Against a central difference.
-        let h = 1e-6;
-        let (ta, tb) = (t - h, t + h);
-        let (mut na, mut nb) = ([0.0; NB], [0.0; NB]);
-        let (sa, sb) = (find_span(&knots, p, count, ta), find_span(&knots, p, count, tb));
-        if k > 0 && k < 50 && sa == span && sb == span {
-            basis(&knots, p, span, ta, &mut na);
-            basis(&knots, p, span, tb, &mut nb);
-            for j in 0..=p {
-                assert!((d[j] - (nb[j] - na[j]) / (tb - ta)).abs() < 1e-5, "t {t} j {j}");
-            }
-        }
-    }
 }
 
 /// The distance from x to a polyline.
