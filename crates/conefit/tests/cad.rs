@@ -244,3 +244,55 @@ fn the_impeller_faces_are_chosen_by_index() {
         assert!(msg.contains("face"), "{bad:?}: {msg}");
     }
 }
+
+/// Files that still parse but carry other numbers (digits changed, signs inserted in the real models: knots out
+/// of order, weights of zero or below, control points far away, loops off the domain) go through the whole
+/// preparation, reading, tessellation, exact geometry, without a panic: each is a surface or an error.
+#[test]
+fn changed_numbers_in_the_real_models_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = SplitMix64::new(21);
+    let (mut surfaces, mut errors) = (0, 0);
+    for name in ["bladex_propeller_blade_upper.iges", "turbo3d_kj66_impeller.step"] {
+        let original = std::fs::read(data(name)).unwrap();
+        let digits: Vec<usize> = (0..original.len()).filter(|&i| original[i].is_ascii_digit()).collect();
+        for case in 0..12 {
+            let mut bytes = original.clone();
+            let mut inserted = Vec::new();
+            for _ in 0..1 + case % 4 {
+                let i = digits[(rng.next_f64() * digits.len() as f64) as usize];
+                if rng.next_f64() < 0.2 {
+                    inserted.push(i);
+                } else {
+                    bytes[i] = b'0' + (rng.next_f64() * 10.0) as u8 % 10;
+                }
+            }
+            inserted.sort_unstable();
+            for &i in inserted.iter().rev() {
+                bytes.insert(i, b'-');
+            }
+            let path = dir.path().join(format!("{case}-{name}"));
+            std::fs::write(&path, &bytes).unwrap();
+            let options = SurfaceOptions {
+                chord: 1e-3,
+                ..Default::default()
+            };
+            match Surface::open(&path, &options) {
+                Ok(s) => {
+                    surfaces += 1;
+                    let f = s.footpoint(s.mesh.positions[0] + DVec3::splat(0.01));
+                    assert!(f.distance.is_finite(), "{}", path.display());
+                }
+                Err(e) => {
+                    errors += 1;
+                    assert!(e.to_string().contains(&format!("{case}-{name}")), "{e}");
+                }
+            }
+        }
+    }
+    println!("{surfaces} surfaces, {errors} errors");
+    assert!(
+        surfaces > 0 && errors > 0,
+        "{surfaces} surfaces, {errors} errors: the changes exercised one side only"
+    );
+}
