@@ -19,7 +19,7 @@ pub struct SurfaceArgs {
     #[arg(long, value_parser = parse_faces)]
     pub faces: Option<FaceList>,
     /// For a CAD model: the chord error of its tessellation, relative to the longest side of the faces'
-    /// bounding box (footpoints are refined onto the exact B-splines whatever the chord)
+    /// control-point bounding box (footpoints are refined onto the exact B-splines whatever the chord)
     #[arg(long, default_value_t = conefit::surface::exact::CHORD, value_parser = parse_chord)]
     pub chord: f64,
 }

@@ -84,8 +84,7 @@ impl SurfaceInfo {
             path: s.source.path.as_ref().map(|p| p.display().to_string()),
             format: match (&s.source.format, &s.source.cad) {
                 (Some(f), _) => Some(format_name(*f).to_string()),
-                (None, Some((super::read::CadFormat::Iges, m))) => Some(cad_format_name("IGES", m)),
-                (None, Some((super::read::CadFormat::Step, m))) => Some(cad_format_name("STEP", m)),
+                (None, Some((f, m))) => Some(cad_format_name(*f, m, "tessellated, footpoints on the exact B-splines")),
                 _ => None,
             },
             triangles: s.mesh.triangles.len(),
@@ -133,25 +132,14 @@ pub struct ModelInfo {
 
 /// Reads a CAD file for its faces alone: `Ok(None)` when the file is not a CAD model.
 pub fn model_info(path: &std::path::Path) -> Result<Option<ModelInfo>, super::read::ReadError> {
-    let bytes = std::fs::read(path).map_err(|e| super::read::ReadError {
-        path: path.to_path_buf(),
-        location: None,
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let bytes = super::read::read_file(path)?;
     let Some(format) = super::read::cad_format(&bytes, path) else {
         return Ok(None);
     };
     let model = super::read::read_cad_bytes(&bytes, path, format)?;
     Ok(Some(ModelInfo {
         path: path.display().to_string(),
-        format: {
-            let name = match format {
-                super::read::CadFormat::Iges => "IGES",
-                super::read::CadFormat::Step => "STEP",
-            };
-            let unit = model.unit.as_deref().map(|u| format!("unit {u}, ")).unwrap_or_default();
-            format!("{name} ({unit}{} faces, none a B-spline surface)", model.faces.len())
-        },
+        format: cad_format_name(format, &model, "none a B-spline surface"),
         warnings: model.warnings.clone(),
         faces: face_list(&model, &[]),
     }))
@@ -182,11 +170,12 @@ pub fn face_list(model: &super::cad::CadModel, used: &[usize]) -> Vec<FaceInfo> 
 }
 
 /// "IGES (unit MM, 1 face)" and the like.
-fn cad_format_name(name: &str, m: &super::cad::CadModel) -> String {
+fn cad_format_name(format: super::read::CadFormat, m: &super::cad::CadModel, note: &str) -> String {
     let unit = m.unit.as_deref().map(|u| format!("unit {u}, ")).unwrap_or_default();
     let n = m.faces.len();
     format!(
-        "{name} ({unit}{n} face{}; tessellated, footpoints on the exact B-splines)",
+        "{} ({unit}{n} face{}; {note})",
+        format.name(),
         if n == 1 { "" } else { "s" }
     )
 }

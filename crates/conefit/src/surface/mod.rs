@@ -43,8 +43,8 @@ pub struct SurfaceOptions {
     pub weld_tolerance: f64,
     /// For a CAD model: the faces to use, by index in the file (default: every B-spline face).
     pub faces: Option<Vec<usize>>,
-    /// For a CAD model: the chord error of the tessellation, relative to the longest side of the faces' bounding
-    /// box ([`exact::CHORD`] by default).
+    /// For a CAD model: the chord error of the tessellation, relative to the longest side of the faces'
+    /// control-point bounding box ([`exact::CHORD`] by default).
     pub chord: f64,
 }
 
@@ -181,11 +181,7 @@ pub struct Surface {
 impl Surface {
     /// Reads, cleans and prepares a mesh file.
     pub fn open(path: &Path, options: &SurfaceOptions) -> Result<Surface, SurfaceError> {
-        let bytes = std::fs::read(path).map_err(|e| ReadError {
-            path: path.to_path_buf(),
-            location: None,
-            message: format!("cannot read the file: {e}"),
-        })?;
+        let bytes = read::read_file(path)?;
         if let Some(format) = read::cad_format(&bytes, path) {
             let model = read::read_cad_bytes(&bytes, path, format)?;
             let mut s = Self::from_cad(path.display().to_string(), model, format, options)?;

@@ -71,6 +71,16 @@ pub enum CadFormat {
     Step,
 }
 
+impl CadFormat {
+    /// "IGES" or "STEP".
+    pub fn name(self) -> &'static str {
+        match self {
+            CadFormat::Iges => "IGES",
+            CadFormat::Step => "STEP",
+        }
+    }
+}
+
 /// Whether `bytes` hold an IGES or STEP file: by content (STEP's "ISO-10303-21", IGES's 80-column records),
 /// or, for a file that looks like nothing, by the extension (.igs, .iges, .stp, .step), so that a damaged CAD
 /// file gets the CAD reader's diagnosis.
@@ -103,14 +113,18 @@ pub fn read_cad_bytes(
     }
 }
 
-/// Reads a mesh file, detecting its format by content.
-pub fn read_mesh_file(path: &Path) -> Result<(RawMesh, Format), ReadError> {
-    let bytes = std::fs::read(path).map_err(|e| ReadError {
+/// The bytes of a file, or an error naming it.
+pub fn read_file(path: &Path) -> Result<Vec<u8>, ReadError> {
+    std::fs::read(path).map_err(|e| ReadError {
         path: path.to_path_buf(),
         location: None,
         message: format!("cannot read the file: {e}"),
-    })?;
-    read_mesh_bytes(&bytes, path)
+    })
+}
+
+/// Reads a mesh file, detecting its format by content.
+pub fn read_mesh_file(path: &Path) -> Result<(RawMesh, Format), ReadError> {
+    read_mesh_bytes(&read_file(path)?, path)
 }
 
 /// Parses a mesh from bytes; `path` names the source in errors and serves as a format hint.
