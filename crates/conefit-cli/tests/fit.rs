@@ -49,7 +49,7 @@ fn reevaluate(surface: &Surface, axis: &[(DVec3, DVec3)], cone: &Cone, tol: f64)
             let x = p + s * (q - p);
             let xi = nz.to_internal(x);
             let f = surface.footpoint(xi);
-            let e = nz.length_to_model(f.signed_distance(xi)) - cone.distance_at_fraction(s);
+            let e = nz.length_to_model(f.signed_distance()) - cone.distance_at_fraction(s);
             max_e = max_e.max(e);
             min_e = min_e.min(e);
         }

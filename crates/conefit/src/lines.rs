@@ -59,10 +59,9 @@ const PLANAR: f64 = 1e-6;
 /// principal frame: real iff k_1 k_2 <= 0, so hyperbolic footpoints and elliptic ones with the point between
 /// the two centres of curvature (Remark 1) both give directions; a parabolic point (one k zero) gives two
 /// (Fig. 7), other points four.
-pub fn admissible_directions(fp: &Footpoint, x: DVec3, c: f64) -> Admissible {
-    // The frame normal is the smooth normal, turned towards the point; curvatures follow the turn.
-    let towards = (x - fp.point).dot(fp.normal) >= 0.0;
-    let (n, ka, kb) = if towards {
+pub fn admissible_directions(fp: &Footpoint, c: f64) -> Admissible {
+    // The frame normal is the smooth normal, turned to the point's side; curvatures follow the turn.
+    let (n, ka, kb) = if !fp.inside {
         (fp.normal, fp.k1, fp.k2)
     } else {
         (-fp.normal, -fp.k1, -fp.k2)
@@ -271,7 +270,7 @@ fn lines_from_seed(surface: &Surface, seed: &Seed, face_region: &[u32], cone: &C
     if fp.on_boundary || !fp.distance.is_finite() {
         return r;
     }
-    let adm = admissible_directions(&fp, seed.point, cone.slope);
+    let adm = admissible_directions(&fp, cone.slope);
     for &u0 in adm.dirs() {
         r.curves += 1;
         let Some(curve) = trace(surface, seed.point, &fp, u0, cone, params) else {
@@ -322,7 +321,7 @@ fn trace(surface: &Surface, start: DVec3, fp0: &Footpoint, u0: DVec3, cone: &Con
             if (sign > 0.0 && fp.distance > hi) || (sign < 0.0 && fp.distance < lo) {
                 break;
             }
-            let Some((v, cos)) = admissible_directions(&fp, x, c).closest_to(u, c) else {
+            let Some((v, cos)) = admissible_directions(&fp, c).closest_to(u, c) else {
                 break;
             };
             if cos < cos_step || v.dot(u0) < cos_turn {
@@ -419,7 +418,7 @@ fn validate(
         let x = p + u * (q - p);
         let fp = surface.footpoint_near(x, hint);
         hint = fp.triangle;
-        if fp.on_boundary || !(fp.distance > 0.0) || fp.signed_distance(x) < 0.0 {
+        if fp.on_boundary || !(fp.distance > 0.0) || fp.signed_distance() < 0.0 {
             return None;
         }
         let err = (fp.distance - cone.distance_at_fraction(u)).abs();
@@ -429,11 +428,7 @@ fn validate(
         worst = worst.max(err);
         s.push(u);
         // The distance gradient: the smooth normal at the foot (the facet's normal would add its tilt).
-        normals.push(if (x - fp.point).dot(fp.normal) >= 0.0 {
-            fp.normal
-        } else {
-            -fp.normal
-        });
+        normals.push(fp.side() * fp.normal);
         if let Some(&r) = face_region.get(fp.triangle as usize) {
             regions.push(r);
         }
@@ -484,7 +479,7 @@ mod tests {
             let g = a.at(u, v);
             let x = nz.to_internal(g.point + h * g.normal);
             let fp = s.footpoint(x);
-            let adm = admissible_directions(&fp, x, c);
+            let adm = admissible_directions(&fp, c);
             assert!(!adm.isotropic);
             assert_eq!(adm.dirs().len(), 4, "at ({u}, {v})");
             let dist = |y: DVec3| torus_distance(nz.to_model(y), 0.35, 0.15) / nz.scale;
@@ -518,17 +513,17 @@ mod tests {
         };
         let c = 0.2;
         // Cylinder seen from outside (k along the axis 0): two directions along the rulings (Fig. 7).
-        let a = admissible_directions(&fp(-2.0, 0.0, 0.1), DVec3::Z * 0.1, c);
+        let a = admissible_directions(&fp(-2.0, 0.0, 0.1), c);
         assert_eq!(a.dirs().len(), 2);
         for v in a.dirs() {
             assert!(v.x.abs() < 1e-12 && (v.y.abs() - (1.0 - c * c).sqrt()).abs() < 1e-12 && (v.z - c).abs() < 1e-12);
         }
         // Convex sphere: none.
-        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), DVec3::Z * 0.1, c)
+        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), c)
             .dirs()
             .is_empty());
         // Plane: isotropic, and the closest direction keeps the current heading.
-        let p = admissible_directions(&fp(0.0, 0.0, 0.1), DVec3::Z * 0.1, c);
+        let p = admissible_directions(&fp(0.0, 0.0, 0.1), c);
         assert!(p.isotropic);
         let u = DVec3::new(0.6, 0.8, 0.0);
         let (v, _) = p.closest_to(u, c).unwrap();
@@ -536,17 +531,17 @@ mod tests {
         // Remark 1: an elliptic point (both curvatures towards the point) with the point between the two
         // centres of curvature (1/k2 < h < 1/k1) has four directions; nearer than both centres, none.
         let (k1, k2) = (1.0 / 0.8, 1.0 / 0.3);
-        let e = admissible_directions(&fp(k1, k2, 0.5), DVec3::Z * 0.5, c);
+        let e = admissible_directions(&fp(k1, k2, 0.5), c);
         assert_eq!(e.dirs().len(), 4);
         let hess = |k: f64| k / (0.5 * k - 1.0);
         for v in e.dirs() {
             assert!((hess(k1) * v.x * v.x + hess(k2) * v.y * v.y).abs() < 1e-12);
         }
-        assert!(admissible_directions(&fp(k1, k2, 0.2), DVec3::Z * 0.2, c)
+        assert!(admissible_directions(&fp(k1, k2, 0.2), c)
             .dirs()
             .is_empty());
         // The point on the other side: curvatures turn with the normal.
-        let below = admissible_directions(&fp(2.0, 0.0, 0.1), -DVec3::Z * 0.1, c);
+        let below = admissible_directions(&Footpoint { inside: true, ..fp(2.0, 0.0, 0.1) }, c);
         assert_eq!(below.dirs().len(), 2);
         assert!(below.dirs().iter().all(|v| (v.z + c).abs() < 1e-12));
     }

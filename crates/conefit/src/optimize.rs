@@ -97,9 +97,8 @@ fn measure(
     let (mut prox, mut point) = (0.0, 0.0);
     for (k, (fp, r)) in fps.iter().zip(&pts).enumerate() {
         let d = cone.distance_at_fraction(ss[k % n]);
-        // The distance gradient on the mesh, turned to the tool side.
-        let g = (*r - fp.point).try_normalize().unwrap_or(fp.normal);
-        let g = if g.dot(fp.normal) >= 0.0 { g } else { -g };
+        // The signed distance's gradient on the mesh: (r - foot) / |r - foot| on the tool side.
+        let g = fp.gradient(*r);
         let e = (*r - fp.point).dot(g) - d;
         prox += e * e;
         point += (*r - fp.point - d * g).length_squared();

@@ -310,7 +310,7 @@ fn true_motion_errors_are_tiny() {
     // The layout: row i, column j is R(t_i, s_j).
     for (i, j) in [(0, 0), (17, 5), (63, 29), (99, 12)] {
         let x = f.truth.point(i as f64 / 99.0, j as f64 / 29.0);
-        let direct = f.case.surface.footpoint(x).signed_distance(x) - f.case.cone.distance_at_fraction(j as f64 / 29.0);
+        let direct = f.case.surface.footpoint(x).signed_distance() - f.case.cone.distance_at_fraction(j as f64 / 29.0);
         assert!((e.errors[i * 30 + j] - direct).abs() < 1e-15);
         assert!(
             (rows[i]

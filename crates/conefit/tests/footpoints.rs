@@ -182,5 +182,5 @@ fn flip_reverses_normals_and_curvatures() {
     assert!((g.normal + h.normal).length() < 1e-9);
     assert!((g.k1 + h.k2).abs() < 1e-9 && (g.k2 + h.k1).abs() < 1e-9);
     // Outside the torus at its outer equator: the normal points outwards, both curvatures are negative.
-    assert!(g.normal.x > 0.99 && g.k2 < 0.0 && g.signed_distance(x) > 0.0 && h.signed_distance(x) < 0.0);
+    assert!(g.normal.x > 0.99 && g.k2 < 0.0 && g.signed_distance() > 0.0 && h.signed_distance() < 0.0);
 }

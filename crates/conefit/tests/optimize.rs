@@ -69,7 +69,7 @@ fn worst_error(surface: &Surface, cone: &conefit::Cone, m: &AxisMotion) -> f64 {
             let s = j as f64 / 20.0;
             let x = m.point(t, s);
             let f = surface.footpoint(x);
-            worst = worst.max((f.signed_distance(x) - cone.distance_at_fraction(s)).abs());
+            worst = worst.max((f.signed_distance() - cone.distance_at_fraction(s)).abs());
         }
     }
     worst

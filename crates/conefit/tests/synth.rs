@@ -28,7 +28,7 @@ fn check_distances(spec: &EnvelopeSpec) -> (usize, f64) {
                 continue;
             }
             // The tool is on the side the normals point to.
-            assert!(f.signed_distance(nz.to_internal(x)) > 0.0);
+            assert!(f.signed_distance() > 0.0);
             let err = (nz.length_to_model(f.distance) - cone.distance_at_fraction(u)).abs();
             worst = worst.max(err);
             assert!(

@@ -82,9 +82,9 @@ pub fn errors(surface: &Surface, motion: &AxisMotion, cone: &Cone, m: usize, n: 
     let feet = surface.footpoints(&path);
     let mut errors = vec![0.0; m * n];
     let mut on_boundary = vec![false; m * n];
-    for (k, (f, x)) in feet.iter().zip(&path).enumerate() {
+    for (k, f) in feet.iter().enumerate() {
         let at = index(k);
-        errors[at] = f.signed_distance(*x) - cone.distance_at_fraction(ss[at % n]);
+        errors[at] = f.signed_distance() - cone.distance_at_fraction(ss[at % n]);
         on_boundary[at] = f.on_boundary;
     }
     ErrorSamples {

@@ -161,7 +161,7 @@ pub fn envelope(surface: &Surface, motion: &AxisMotion, cone: &Cone, samples: (u
         let x = contact(k, sheet);
         index[k] = internal.len() as u32;
         internal.push(x);
-        distance.push(feet[sheet][i].signed_distance(x));
+        distance.push(feet[sheet][i].signed_distance());
     }
     // Two triangles per grid cell, each kept where all three of its samples have a characteristic.
     let mut triangles = Vec::with_capacity(2 * (m - 1) * (n - 1));

@@ -14,6 +14,7 @@ pub mod info;
 pub mod mesh;
 pub mod nurbs;
 pub mod read;
+pub mod sign;
 pub mod topology;
 pub mod winding;
 pub mod write;
@@ -149,15 +150,38 @@ pub struct Footpoint {
     pub d2: DVec3,
     /// The closest point lies on a boundary edge or vertex of the surface.
     pub on_boundary: bool,
+    /// The query point lies on the side away from the tool (inside a closed surface), decided by the
+    /// pseudo-normal of the mesh feature the closest point lies on, or by the exact normal where the exact
+    /// footpoint is a foot of a perpendicular ([`sign`]); not by the smooth `normal`, which points along the
+    /// surface at thin edges and creases.
+    pub inside: bool,
 }
 
 impl Footpoint {
-    /// The distance, negative when the query point lies on the side away from the normal.
-    pub fn signed_distance(&self, query: DVec3) -> f64 {
-        if (query - self.point).dot(self.normal) < 0.0 {
+    /// The distance, negative when the query point lies on the side away from the tool ([`Footpoint::inside`]).
+    pub fn signed_distance(&self) -> f64 {
+        if self.inside {
             -self.distance
         } else {
             self.distance
+        }
+    }
+
+    /// +1 on the tool side, -1 on the other.
+    pub fn side(&self) -> f64 {
+        if self.inside {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
+    /// The gradient of the signed distance at the query point `x`: the unit vector from the footpoint to `x`
+    /// turned to the tool side (the smooth normal where `x` lies on the surface).
+    pub fn gradient(&self, x: DVec3) -> DVec3 {
+        match (x - self.point).try_normalize() {
+            Some(g) => self.side() * g,
+            None => self.normal,
         }
     }
 }
@@ -176,6 +200,8 @@ pub struct Surface {
     pub source: Source,
     /// For a CAD model: the exact B-spline faces behind the mesh, onto which footpoints are refined.
     pub exact: Option<exact::ExactGeometry>,
+    /// The angle-weighted vertex normals that decide the side of a point ([`sign`]).
+    pub pseudo_normals: sign::PseudoNormals,
     bvh: Bvh,
 }
 
@@ -289,7 +315,9 @@ impl Surface {
             None => VertexGeometry::estimate(&mesh, &topology, &face_normals),
         };
         let bvh = Bvh::build(&mesh.positions, &mesh.triangles);
+        let pseudo_normals = sign::PseudoNormals::build(&mesh, &face_normals);
         Ok(Surface {
+            pseudo_normals,
             mesh,
             topology,
             normalization,
@@ -465,11 +493,23 @@ impl Surface {
         let (k1, k2, (cs, sn)) = sym2_eigen(tensor.form(t1, t1), tensor.form(t1, t2), tensor.form(t2, t2));
         let d1 = cs * t1 + sn * t2;
         let on_boundary = self.on_boundary(triangle, bary);
-        if let Some(foot) = self.exact_foot(x, triangle, bary, normal) {
+        let pseudo = self
+            .pseudo_normals
+            .at(&self.mesh, &self.topology, &self.face_normals, triangle, bary);
+        let inside = (x - point).dot(pseudo) < 0.0;
+        let flat = self.face_normals[triangle as usize];
+        let side = if flat == DVec3::ZERO { normal } else { flat };
+        if let Some(foot) = self.exact_foot(x, triangle, bary, side) {
+            // The exact normal decides where the exact foot is a foot of a perpendicular (x within 60 degrees of
+            // the normal line); where Newton stopped on the face's edge, the mesh's feature does.
+            let r = x - foot.point;
+            let along = r.dot(foot.normal);
+            let inside = if along.abs() >= 0.5 * r.length() { along < 0.0 } else { inside };
             return Footpoint {
                 triangle,
                 bary,
                 on_boundary,
+                inside,
                 ..foot
             };
         }
@@ -484,11 +524,13 @@ impl Surface {
             d1,
             d2: normal.cross(d1),
             on_boundary,
+            inside,
         }
     }
 
     /// For a CAD model: the footpoint refined onto the exact face (Newton from the mesh footpoint), with the
-    /// exact normal turned to the mesh's side (`side`) and the exact curvatures, in internal units.
+    /// exact normal turned to the mesh's side (`side`: the triangle's normal) and the exact curvatures, in
+    /// internal units.
     fn exact_foot(&self, x: DVec3, triangle: u32, bary: [f64; 3], side: DVec3) -> Option<Footpoint> {
         let ex = self.exact.as_ref()?;
         let nz = &self.normalization;
