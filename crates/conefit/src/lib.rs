@@ -103,7 +103,7 @@ pub struct Atlas {
     pub buried_area: f64,
     pub machinable_area: f64,
     /// Per sample point of the coverage ([`evaluate::SamplePoints`]: the vertices, then the triangle
-    /// centroids): buried.
+    /// centroids of the surface's [`evaluate::SampleMesh`], on which the maps of every view are drawn): buried.
     pub buried: Vec<bool>,
     pub grow_options: patches::GrowOptions,
     /// The whole tool (internal units) and what it was checked against (None: checking was off).

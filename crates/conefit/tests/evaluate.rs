@@ -474,9 +474,16 @@ fn coverage_agrees_with_the_swept_distance_near_random_motions() {
 fn sample_weights_sum_to_the_area() {
     let f = fixture();
     let s = &f.samples;
+    // The vertices and centroids of the sample mesh, whose first vertices are the surface's.
+    assert_eq!(s.points.len(), s.mesh.positions.len() + s.mesh.triangles.len());
     assert_eq!(
-        s.points.len(),
-        f.case.surface.mesh.positions.len() + f.case.surface.mesh.triangles.len()
+        s.mesh.positions[..f.case.surface.mesh.positions.len()],
+        f.case.surface.mesh.positions[..]
+    );
+    eprintln!(
+        "{} of {} triangles split",
+        s.mesh.split,
+        f.case.surface.mesh.triangles.len()
     );
     assert_eq!(s.points.len(), s.weights.len());
     let area = f.case.surface.area();

@@ -448,7 +448,9 @@ fn chromium_renders_the_page() {
     assert_eq!(rows(&no_webgl.dom), n);
 
     assert_eq!(rows(&demo.dom), n, "one table row per patch");
-    assert_eq!(demo.get("triangles"), "72000");
+    // The surface as the maps are drawn on it: refined where its triangles are long.
+    assert_eq!(demo.get("triangles"), f.maps.triangles.len().to_string());
+    assert!(f.maps.triangles.len() >= 72_000);
     assert_eq!(
         (demo.get("chunks"), demo.get("index-bits"), demo.get("mode")),
         ("1", "16", "error")
@@ -461,13 +463,13 @@ fn chromium_renders_the_page() {
         .contains("runs/&lt;b&gt;bold&lt;/b&gt; &amp; \"q\" 'a'/&lt;script&gt;"));
 
     assert_eq!(chunked.get("mode"), "patch");
-    assert_eq!(chunked.get("triangles"), "72000");
+    assert_eq!(chunked.get("triangles"), f.maps.triangles.len().to_string());
     assert!(chunked.number("chunks") >= 8.0, "{:?}", chunked.status);
 
     assert_eq!(rows(&empty.dom), 0);
     assert!(empty.dom.contains("Nothing to flank-mill with this tool"));
-    assert_eq!(empty.get("triangles"), "72000");
+    assert_eq!(empty.get("triangles"), f.maps.triangles.len().to_string());
 
     assert_eq!((dense.get("chunks"), dense.get("index-bits")), ("1", "32"));
-    assert_eq!(dense.get("triangles"), "132000");
+    assert_eq!(dense.get("triangles"), dense_maps.triangles.len().to_string());
 }

@@ -80,7 +80,9 @@ fn queries(positions: &[DVec3], triangles: &[[u32; 3]], seed: u64) -> Vec<DVec3>
     let mut rng = Rng(seed);
     let (lo, hi) = positions
         .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
     let size = (hi - lo).max_element();
     let mut centres: Vec<DVec3> = positions.to_vec();
     for t in triangles {
@@ -123,7 +125,6 @@ fn agrees(surface: &Surface, points: &[DVec3], truth: impl Fn(DVec3) -> f64) {
 
 fn mesh_case(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>, seed: u64) {
     let surface = Surface::from_triangles(&positions, &triangles, &SurfaceOptions::default()).unwrap();
-    assert_eq!(surface.topology.boundary_edges, 0);
     let points = queries(&positions, &triangles, seed);
     agrees(&surface, &points, |x| brute(&positions, &triangles, x))
 }
@@ -134,6 +135,41 @@ fn a_knife_edge_has_the_right_side() {
     // points along the blade, so points beside the edge used to get the wrong sign.
     let (positions, triangles) = prism(&[[0.0, -0.03], [1.0, 0.0], [0.0, 0.03]], &[[0, 1, 2]], 0.5, 4);
     mesh_case(positions, triangles, 1);
+}
+
+#[test]
+fn a_knife_edge_of_unstitched_pieces_has_the_right_side() {
+    // The same wedge with each side its own piece, in rows of different heights: the pieces meet along the
+    // knife edge and the back's edges without sharing vertices there (welding joins only the corners), as CAD
+    // faces tessellated apart do. At a footpoint on such a seam both sides decide.
+    let corners = [
+        DVec3::new(0.0, -0.03, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 0.03, 0.0),
+    ];
+    let h = 0.5;
+    let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+    for (k, rows) in [(0, 4), (1, 3), (2, 5)] {
+        let (a, b) = (corners[k], corners[(k + 1) % 3]);
+        let base = positions.len() as u32;
+        for r in 0..=rows {
+            let z = DVec3::Z * h * r as f64 / rows as f64;
+            positions.extend([a + z, b + z]);
+        }
+        for r in 0..rows as u32 {
+            let (p, q) = (base + 2 * r, base + 2 * r + 2);
+            triangles.push([p, p + 1, q + 1]);
+            triangles.push([p, q + 1, q]);
+        }
+    }
+    let base = positions.len() as u32;
+    positions.extend(corners);
+    positions.extend(corners.map(|c| c + DVec3::Z * h));
+    triangles.push([base, base + 2, base + 1]);
+    triangles.push([base + 3, base + 4, base + 5]);
+    let surface = Surface::from_triangles(&positions, &triangles, &SurfaceOptions::default()).unwrap();
+    assert!(surface.topology.boundary_edges > 0, "the pieces are not stitched");
+    mesh_case(positions, triangles, 4);
 }
 
 #[test]
@@ -163,7 +199,14 @@ fn thin_edges_of_exact_cad_faces_have_the_right_side() {
             let (u, v) = (DVec3::AXES[(axis + 1) % 3], DVec3::AXES[(axis + 2) % 3]);
             // u x v = the axis: the normal is outward for s > 0; swap for s < 0.
             let (u, v) = if s > 0.0 { (u, v) } else { (v, u) };
-            let surface = plane(n * b[axis], u, v, [-b.dot(u.abs()), b.dot(u.abs())], [-b.dot(v.abs()), b.dot(v.abs())]).unwrap();
+            let surface = plane(
+                n * b[axis],
+                u,
+                v,
+                [-b.dot(u.abs()), b.dot(u.abs())],
+                [-b.dot(v.abs()), b.dot(v.abs())],
+            )
+            .unwrap();
             faces.push(CadFace {
                 kind: "PLANE".into(),
                 id: format!("#{}", faces.len() + 1),
@@ -184,7 +227,10 @@ fn thin_edges_of_exact_cad_faces_have_the_right_side() {
     };
     let surface = Surface::from_cad("slab".into(), model, CadFormat::Step, &SurfaceOptions::default()).unwrap();
     assert!(surface.exact.is_some());
-    assert_eq!(surface.topology.boundary_edges, 0, "the faces' tessellations meet at their edges");
+    assert_eq!(
+        surface.topology.boundary_edges, 0,
+        "the faces' tessellations meet at their edges"
+    );
     let corners: Vec<DVec3> = (0..8)
         .map(|i| DVec3::new([-1.0, 1.0][i & 1], [-1.0, 1.0][(i >> 1) & 1], [-1.0, 1.0][i >> 2]) * b)
         .collect();

@@ -201,22 +201,8 @@ pub fn buried(samples: &SamplePoints, surface: &Surface, shells: &Shells) -> Vec
     if shells.shells.is_empty() {
         return vec![false; samples.points.len()];
     }
-    let nv = surface.mesh.positions.len();
-    // The member (model face or mesh component) of each sample: vertices first, then triangle centroids.
-    let member_of_sample = |k: usize| -> Option<usize> {
-        if k < nv {
-            match &surface.exact {
-                Some(ex) => Some(ex.faces[ex.vertex_param[k].0 as usize].0),
-                None => surface
-                    .topology
-                    .faces_of(k as u32)
-                    .first()
-                    .map(|&t| member_of_triangle(surface, t as usize)),
-            }
-        } else {
-            Some(member_of_triangle(surface, k - nv))
-        }
-    };
+    // The member (model face or mesh component) of each sample: that of the input triangle it lies in.
+    let member_of_sample = |k: usize| Some(member_of_triangle(surface, samples.triangle[k] as usize));
     samples
         .points
         .par_iter()

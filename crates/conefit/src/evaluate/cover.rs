@@ -1,93 +1,12 @@
-//! Coverage: area-weighted sample points of the surface, the part of it a swept tool reproduces within a
-//! tolerance, the union of several patches' coverage and the greedy selection (set cover) of patches.
+//! Coverage: the part of the surface a swept tool reproduces within a tolerance, measured at the
+//! [`SamplePoints`], the union of several patches' coverage and the greedy selection (set cover) of patches.
 
+use super::samples::SamplePoints;
 use super::swept::{Scratch, SweptTool};
-use crate::geom::DVec3;
 use crate::motion::AxisMotion;
-use crate::surface::Surface;
 use crate::tool::Cone;
 use rayon::prelude::*;
 use serde::Serialize;
-
-/// Points on the surface at which coverage is measured, with area weights summing to the surface area: every
-/// vertex (a sixth of each adjacent triangle's area: a third, halved) and every triangle centroid (half its
-/// area). Per triangle this is the quadrature rule that is exact for linear functions, so the covered area
-/// converges with the mesh; a mesh of 72,000 triangles gives about 108,000 points.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SamplePoints {
-    /// Internal units, like the surface.
-    pub points: Vec<DVec3>,
-    pub weights: Vec<f64>,
-    /// The sum of the weights: the surface area (the machinable area once buried points are excluded).
-    pub total: f64,
-    /// Per point: excluded from the area (buried inside another solid of the part, [`SamplePoints::exclude`]).
-    pub excluded: Vec<bool>,
-    /// The area of the excluded points.
-    pub excluded_area: f64,
-}
-
-impl SamplePoints {
-    /// The vertices, then the triangle centroids, of `surface`'s mesh (on CAD geometry: the centroids' exact
-    /// footpoints).
-    pub fn of(surface: &Surface) -> Self {
-        let mesh = &surface.mesh;
-        let mut weights = vec![0.0; mesh.positions.len()];
-        for (t, &a) in mesh.triangles.iter().zip(&surface.face_areas) {
-            for &v in t {
-                weights[v as usize] += a / 6.0;
-            }
-        }
-        let mut points = mesh.positions.clone();
-        let centroids: Vec<DVec3> = mesh
-            .triangles
-            .iter()
-            .map(|t| t.map(|v| mesh.positions[v as usize]).iter().sum::<DVec3>() / 3.0)
-            .collect();
-        // On exact (CAD) geometry the centroids, which lie off the surface by up to the tessellation's chord, are
-        // moved onto it: every sample is then a point of the design surface.
-        match &surface.exact {
-            Some(_) => points.extend(surface.footpoints(&centroids).iter().map(|f| f.point)),
-            None => points.extend(centroids),
-        }
-        weights.extend(surface.face_areas.iter().map(|&a| 0.5 * a));
-        let total = weights.iter().fold(0.0, |a, w| a + w);
-        let excluded = vec![false; points.len()];
-        SamplePoints {
-            points,
-            weights,
-            total,
-            excluded,
-            excluded_area: 0.0,
-        }
-    }
-
-    /// Sample points with the given weights (none excluded).
-    pub fn new(points: Vec<DVec3>, weights: Vec<f64>) -> Self {
-        assert_eq!(points.len(), weights.len(), "one weight per point");
-        let total = weights.iter().fold(0.0, |a, w| a + w);
-        SamplePoints {
-            excluded: vec![false; points.len()],
-            excluded_area: 0.0,
-            points,
-            weights,
-            total,
-        }
-    }
-
-    /// Excludes the points flagged in `out` (buried: not part of the finished part's surface): their weight
-    /// goes to zero, so they count neither as covered nor in the total, which becomes the machinable area.
-    pub fn exclude(&mut self, out: &[bool]) {
-        assert_eq!(out.len(), self.points.len(), "one flag per sample point");
-        for (k, &b) in out.iter().enumerate() {
-            if b && !self.excluded[k] {
-                self.excluded[k] = true;
-                self.excluded_area += self.weights[k];
-                self.weights[k] = 0.0;
-            }
-        }
-        self.total = self.weights.iter().fold(0.0, |a, w| a + w);
-    }
-}
 
 /// The part of the surface whose swept distance lies within [-tolerance, tolerance]: where the envelope of the
 /// tool reproduces the surface (Sec. 5; the paper reports the area covered by envelopes meeting eps = 5e-4).

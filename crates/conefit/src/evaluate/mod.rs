@@ -5,20 +5,23 @@
 //! - [`swept_distance`]: the signed distance of a point to the swept tool, through the sphere family of the
 //!   cone (algorithm-notes.md, "Tool model"): min over t and s of |x - R(t, s)| - d(s).
 //! - [`coverage`]: the part of Φ that the swept tool reproduces within a tolerance, measured at area-weighted
-//!   [`SamplePoints`] of the mesh; [`union_fraction`] and [`select`] (greedy set cover) combine patches. The
+//!   [`SamplePoints`] (the vertices and centroids of the mesh refined to a spacing, [`SampleMesh`], so that
+//!   sliver triangles do not overstate it); [`union_fraction`] and [`select`] (greedy set cover) combine patches. The
 //!   paper leaves the selection open (Sec. 5: "an automatic selection of a subset of these patches is not a
 //!   part of this work").
 //!
 //! The code is split by what it does: `error_samples` (eq. (24)), `cover` (sample points, coverage and the
-//! greedy selection), `swept` (the swept tool distance) with its kernels in `axis` (the axis at one time
+//! greedy selection), `samples` (the refined mesh and its points), `swept` (the swept tool distance) with its kernels in `axis` (the axis at one time
 //! and at many, the axis ends' splines) and `brent` (Brent's minimisation in t).
 
 mod axis;
 mod brent;
 mod cover;
 mod error_samples;
+mod samples;
 mod swept;
 
-pub use cover::{coverage, select, union_fraction, Coverage, SamplePoints};
+pub use cover::{coverage, select, union_fraction, Coverage};
 pub use error_samples::{errors, ErrorSamples};
+pub use samples::{SampleMesh, SamplePoints};
 pub use swept::{swept_distance, SweptTool};

@@ -382,7 +382,7 @@ fn patch_rgba(k: usize, alpha: f64) -> [f64; 4] {
 /// The scene of a fit as GLB bytes (see the module documentation).
 fn scene_glb(surface: &Surface, atlas: &Atlas, cone: &Cone, maps: &SurfaceMaps) -> Result<Vec<u8>, String> {
     let nz = surface.normalization;
-    let vertices = surface.mesh.positions.len();
+    let vertices = maps.positions.len();
     if maps.error.len() != vertices {
         return Err(format!(
             "the error map has {} values for the {vertices} vertices of the surface",
@@ -393,9 +393,9 @@ fn scene_glb(surface: &Surface, atlas: &Atlas, cone: &Cone, maps: &SurfaceMaps) 
     let mut scene = Scene::default();
     let root = scene.reserve_node();
     let by_error = scene.material("error colours", [1.0; 4], true);
-    let positions: Vec<DVec3> = surface.mesh.positions.iter().map(|&p| local(nz.to_model(p))).collect();
+    let positions: Vec<DVec3> = maps.positions.iter().map(|&p| local(nz.to_model(p))).collect();
     let colours = maps.error_colours();
-    let mesh = scene.mesh("surface", &positions, &surface.mesh.triangles, Some(&colours), by_error)?;
+    let mesh = scene.mesh("surface", &positions, &maps.triangles, Some(&colours), by_error)?;
     let mut children = vec![scene.leaf("surface", mesh)];
     for (k, env) in patch_envelopes(surface, atlas, cone) {
         let motion = &atlas.patches[k].motion;

@@ -1,16 +1,22 @@
 //! Maps over the input surface shared by every view of a fit (coloured meshes, the glTF scene, the HTML
-//! report, the picture): at each vertex, the signed error of the envelope that covers it and which selected
-//! patch that is; and the colour scales that show them.
+//! report, the picture): at each vertex of the sample mesh (the surface mesh refined to the coverage samples'
+//! spacing, [`crate::evaluate::SampleMesh`], so that a sliver is not painted by its corners), the signed error of
+//! the envelope that covers it and which selected patch that is; and the colour scales that show them.
 
-use crate::evaluate::SweptTool;
+use crate::evaluate::{SampleMesh, SweptTool};
+use crate::geom::DVec3;
 use crate::surface::Surface;
 use crate::tool::Cone;
 use crate::Atlas;
 use rayon::prelude::*;
 
-/// Per-vertex maps of a fit.
+/// Per-vertex maps of a fit, on the mesh they are drawn on.
 #[derive(Clone, Debug, Default)]
 pub struct SurfaceMaps {
+    /// The mesh of the maps (internal units): the surface's [`SampleMesh`], whose vertices are those of the
+    /// fit's coverage samples.
+    pub positions: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
     /// The signed error at each vertex, internal units: the sphere-family distance to the swept tool of the
     /// selected patch nearest to it (positive: the surface lies beyond the tool, material is left; negative:
     /// the tool cuts in). NaN where no selected patch comes within `RANGE` tolerances.
@@ -39,9 +45,11 @@ impl SurfaceMaps {
             .iter()
             .map(|&i| (i as u32, SweptTool::new(&atlas.patches[i].motion, cone)))
             .collect();
-        let per_vertex: Vec<(f64, Option<u32>)> = surface
-            .mesh
-            .positions
+        // The mesh the fit's samples are the vertices of (the same, deterministically, as the fit's).
+        let SampleMesh {
+            positions, triangles, ..
+        } = SampleMesh::of(surface);
+        let per_vertex: Vec<(f64, Option<u32>)> = positions
             .par_iter()
             .map(|x| {
                 let mut best = (f64::NAN, None);
@@ -55,13 +63,15 @@ impl SurfaceMaps {
             })
             .collect();
         let (error, patch) = per_vertex.into_iter().unzip();
-        let nv = surface.mesh.positions.len();
+        let nv = positions.len();
         let buried = if atlas.buried.len() >= nv && atlas.buried[..nv].iter().any(|&b| b) {
             atlas.buried[..nv].to_vec()
         } else {
             Vec::new()
         };
         SurfaceMaps {
+            positions,
+            triangles,
             error,
             patch,
             tolerance,
@@ -99,8 +109,8 @@ impl SurfaceMaps {
             .collect()
     }
 
-    /// The area fraction of the surface within the tolerance of some selected patch, from the vertex map (a
-    /// coarse cross-check of the report's coverage, which is measured at vertices and triangle centroids).
+    /// How many vertices of the maps' mesh lie within the tolerance of some selected patch (a coarse
+    /// cross-check of the report's coverage, which is measured at vertices and triangle centroids).
     pub fn covered_vertices(&self) -> usize {
         self.patch.iter().filter(|p| p.is_some()).count()
     }

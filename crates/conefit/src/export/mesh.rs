@@ -338,8 +338,8 @@ pub fn write_meshes(
         paths.push(path);
     }
     let nz = surface.normalization;
-    let positions: Vec<DVec3> = surface.mesh.positions.iter().map(|&p| nz.to_model(p)).collect();
-    let triangles = &surface.mesh.triangles;
+    let positions: Vec<DVec3> = maps.positions.iter().map(|&p| nz.to_model(p)).collect();
+    let triangles = &maps.triangles;
     let (error, patch) = (maps.error_colours(), maps.patch_colours());
     for (name, colours) in [("surface-error.ply", error), ("surface-patches.ply", patch)] {
         let path = dir.join(name);

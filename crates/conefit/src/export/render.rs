@@ -211,7 +211,7 @@ pub fn fit_picture(
     height: usize,
 ) -> Canvas {
     let nz = surface.normalization;
-    let positions: Vec<DVec3> = surface.mesh.positions.iter().map(|p| nz.to_model(*p)).collect();
+    let positions: Vec<DVec3> = maps.positions.iter().map(|p| nz.to_model(*p)).collect();
     let colors = maps.error_colours();
     let mut segments = Vec::new();
     for &i in &atlas.selected {
@@ -229,7 +229,7 @@ pub fn fit_picture(
     let (direction, up) = viewing_direction(&positions, surface);
     picture(
         &positions,
-        &surface.mesh.triangles,
+        &maps.triangles,
         &colors,
         &segments,
         direction,

@@ -194,6 +194,12 @@ impl Bvh {
     /// The closest point to `x` over all triangles; `hint`, a triangle believed to be near the answer, only
     /// speeds the search up. `None` for an empty mesh or a non-finite query.
     pub fn closest(&self, x: DVec3, hint: Option<u32>) -> Option<Closest> {
+        self.closest_where(x, hint, |_| true)
+    }
+
+    /// The closest point to `x` over the triangles (mesh indices) for which `keep` holds; `None` when there is
+    /// none, for an empty mesh or a non-finite query.
+    pub fn closest_where(&self, x: DVec3, hint: Option<u32>, keep: impl Fn(u32) -> bool) -> Option<Closest> {
         if !x.is_finite() || self.slot.is_empty() {
             return None;
         }
@@ -206,9 +212,12 @@ impl Bvh {
             // f32 boxes and a rounded query point: prune only boxes clearly farther than the best distance.
             margin: 1e-6 * (1.0 + x.abs().max_element()),
             found: (0, DVec3::ZERO, [0.0; 3]),
+            keep,
         };
         if let Some(&k) = hint.and_then(|h| self.slot.get(h as usize)) {
-            s.exact(k as usize);
+            if (s.keep)(self.ids[k as usize]) {
+                s.exact(k as usize);
+            }
         }
         if self.nodes.is_empty() {
             s.leaf(0, self.slot.len());
@@ -227,7 +236,58 @@ impl Bvh {
         })
     }
 
-    fn traverse(&self, s: &mut Search) {
+    /// Calls `f` with every triangle (mesh index) whose closest point to `x` lies within `radius`, with that
+    /// closest point, its barycentric coordinates and distance; in no particular order.
+    pub fn for_each_within(&self, x: DVec3, radius: f64, mut f: impl FnMut(Closest)) {
+        if !x.is_finite() || !(radius >= 0.0) || self.slot.is_empty() {
+            return;
+        }
+        let xf = [x.x as f32, x.y as f32, x.z as f32];
+        let margin = 1e-6 * (1.0 + x.abs().max_element());
+        let r = radius + margin;
+        let limit = ((r * r) as f32).next_up();
+        let mut test = |k: usize| {
+            let [a, b, c] = self.corners[k];
+            let (p, w) = closest_point_on_triangle(x, a, b, c);
+            let d = p.distance(x);
+            if d <= radius {
+                f(Closest {
+                    point: p,
+                    triangle: self.ids[k],
+                    bary: w,
+                    distance: d,
+                });
+            }
+        };
+        let mut leaf = |l: usize, count: usize| {
+            let lb = self.leaves[l].lower_bounds2(xf, margin as f32);
+            for (lane, &b) in lb.iter().enumerate().take(count) {
+                if b <= limit {
+                    test(4 * l + lane);
+                }
+            }
+        };
+        if self.nodes.is_empty() {
+            leaf(0, self.slot.len());
+            return;
+        }
+        let mut stack = vec![0u32];
+        while let Some(node) = stack.pop() {
+            let nd = &self.nodes[node as usize];
+            let d2 = box_distances2(nd, xf);
+            for lane in 0..4 {
+                if d2[lane] <= limit {
+                    if nd.count[lane] > 0 {
+                        leaf(nd.index[lane] as usize, nd.count[lane] as usize);
+                    } else if nd.index[lane] != u32::MAX {
+                        stack.push(nd.index[lane]);
+                    }
+                }
+            }
+        }
+    }
+
+    fn traverse<F: Fn(u32) -> bool>(&self, s: &mut Search<F>) {
         let xf = s.xf;
         let mut stack: Vec<(u32, f32)> = Vec::new();
         let mut inline: [(u32, f32); 96] = [(0, 0.0); 96];
@@ -350,7 +410,7 @@ fn oriented_box(tris: impl Iterator<Item = [DVec3; 3]> + Clone) -> (DVec3, [DVec
 }
 
 /// The state of one query: the best squared distance so far and the f32 limit boxes and bounds must beat.
-struct Search<'a> {
+struct Search<'a, F> {
     bvh: &'a Bvh,
     x: DVec3,
     xf: [f32; 3],
@@ -358,15 +418,17 @@ struct Search<'a> {
     limit: f32,
     margin: f64,
     found: (usize, DVec3, [f64; 3]),
+    /// Which triangles (mesh indices) count.
+    keep: F,
 }
 
-impl Search<'_> {
+impl<F: Fn(u32) -> bool> Search<'_, F> {
     /// Tests the first `count` triangles of leaf `l`: exactly where the lower bound is below the limit.
     #[inline]
     fn leaf(&mut self, l: usize, count: usize) {
         let lb = self.bvh.leaves[l].lower_bounds2(self.xf, self.margin as f32);
         for (lane, &b) in lb.iter().enumerate().take(count) {
-            if b < self.limit {
+            if b < self.limit && (self.keep)(self.bvh.ids[4 * l + lane]) {
                 self.exact(4 * l + lane);
             }
         }

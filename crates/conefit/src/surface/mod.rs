@@ -202,6 +202,10 @@ pub struct Surface {
     pub exact: Option<exact::ExactGeometry>,
     /// The angle-weighted vertex normals that decide the side of a point ([`sign`]).
     pub pseudo_normals: sign::PseudoNormals,
+    /// How far apart (internal units) the boundaries of two separate pieces of the mesh may lie and still be
+    /// one seam of the surface (CAD faces tessellated apart: twice the chord; meshes: twice the weld
+    /// tolerance): at a footpoint on a boundary, pieces that come this close decide the side too.
+    pub seam_gap: f64,
     bvh: Bvh,
 }
 
@@ -316,8 +320,11 @@ impl Surface {
         };
         let bvh = Bvh::build(&mesh.positions, &mesh.triangles);
         let pseudo_normals = sign::PseudoNormals::build(&mesh, &face_normals);
+        let weld = options.weld_tolerance * bbox.size().length() / scale;
+        let seam_gap = 2.0 * if exact.is_some() { options.chord.max(weld) } else { weld };
         Ok(Surface {
             pseudo_normals,
+            seam_gap,
             mesh,
             topology,
             normalization,
@@ -493,10 +500,7 @@ impl Surface {
         let (k1, k2, (cs, sn)) = sym2_eigen(tensor.form(t1, t1), tensor.form(t1, t2), tensor.form(t2, t2));
         let d1 = cs * t1 + sn * t2;
         let on_boundary = self.on_boundary(triangle, bary);
-        let pseudo = self
-            .pseudo_normals
-            .at(&self.mesh, &self.topology, &self.face_normals, triangle, bary);
-        let inside = (x - point).dot(pseudo) < 0.0;
+        let inside = self.inside(x, point, triangle, bary, distance, on_boundary);
         let flat = self.face_normals[triangle as usize];
         let side = if flat == DVec3::ZERO { normal } else { flat };
         if let Some(foot) = self.exact_foot(x, triangle, bary, side) {
@@ -504,7 +508,11 @@ impl Surface {
             // the normal line); where Newton stopped on the face's edge, the mesh's feature does.
             let r = x - foot.point;
             let along = r.dot(foot.normal);
-            let inside = if along.abs() >= 0.5 * r.length() { along < 0.0 } else { inside };
+            let inside = if along.abs() >= 0.5 * r.length() {
+                along < 0.0
+            } else {
+                inside
+            };
             return Footpoint {
                 triangle,
                 bary,
@@ -525,6 +533,71 @@ impl Surface {
             d2: normal.cross(d1),
             on_boundary,
             inside,
+        }
+    }
+
+    /// Whether `x` lies on the far side of the surface, seen from its closest point `point` on the mesh (in
+    /// `triangle` at `bary`, at `distance`): by the pseudo-normal there ([`sign`]).
+    ///
+    /// Where the closest point is on a boundary of the mesh, another piece of the surface may come as close
+    /// (within [`Surface::seam_gap`]) without sharing the edge: the other side of an unstitched seam (CAD faces
+    /// tessellated apart, an export with unwelded seams). A closest point that close to a corner of its
+    /// triangle is taken at the corner (a seam welded at some vertices: their fans hold both sides). When a
+    /// triangle that comes as close (other than those around the point's own edge or corner) turns by more than
+    /// 10 degrees from the point's own normal, the point is at such a seam, and of all of them the feature that
+    /// `x` lies most squarely in front of or behind decides (at a convex edge between two faces, the one whose
+    /// normal x is nearer to; this is what the pseudo-normal of the stitched edge would say). Otherwise the
+    /// point is on the edge of an open sheet (or on a seam so smooth that the side is plain): a point beside the
+    /// edge, whatever side of the sheet's plane, is not behind the surface, and only a point within 60 degrees
+    /// of the far normal is inside (what lies beyond a sheet's edge is for the collision check to judge).
+    fn inside(&self, x: DVec3, point: DVec3, triangle: u32, bary: [f64; 3], distance: f64, on_boundary: bool) -> bool {
+        let pn = |t: u32, w: [f64; 3]| {
+            self.pseudo_normals
+                .at(&self.mesh, &self.topology, &self.face_normals, t, w)
+                .normalize_or_zero()
+        };
+        let r = x - point;
+        if !on_boundary {
+            return r.dot(pn(triangle, bary)) < 0.0;
+        }
+        // Within the seam gap of a corner, the corner decides (on a seam welded at some vertices and not
+        // between them, the fan of such a vertex holds both sides).
+        let near = self.seam_gap + 1e-3 * distance;
+        let t = self.mesh.triangles[triangle as usize];
+        let bary = (0..3)
+            .filter(|&k| self.mesh.positions[t[k] as usize].distance(point) <= near)
+            .min_by(|&i, &j| {
+                let d = |k: usize| self.mesh.positions[t[k] as usize].distance(point);
+                d(i).total_cmp(&d(j))
+            })
+            .map_or(bary, |k| {
+                let mut w = [0.0; 3];
+                w[k] = 1.0;
+                w
+            });
+        let own = pn(triangle, bary);
+        // The triangles around the own feature: its corner's fan, or the triangle itself on an edge.
+        let corners = sign::feature(&self.mesh, triangle, bary);
+        let star: &[u32] = match corners[..] {
+            [v] => self.topology.faces_of(v),
+            _ => std::slice::from_ref(&triangle),
+        };
+        let rn = r.normalize_or_zero();
+        let (mut best, mut seam) = (rn.dot(own), false);
+        let parallel = 10f64.to_radians().cos();
+        self.bvh.for_each_within(x, distance + near, |c| {
+            if !star.contains(&c.triangle) {
+                seam |= self.face_normals[c.triangle as usize].dot(own) < parallel;
+                let along = rn.dot(pn(c.triangle, c.bary));
+                if along.abs() > best.abs() {
+                    best = along;
+                }
+            }
+        });
+        if seam {
+            best < 0.0
+        } else {
+            rn.dot(own) < -0.5
         }
     }
 

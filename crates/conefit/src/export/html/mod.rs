@@ -73,7 +73,8 @@ pub fn html(
     let report = Report::new(input, surface, cone_model, tol_model, params, atlas);
     let nz = surface.normalization;
     let tol_internal = nz.length_to_internal(tol_model);
-    let maps_ok = maps.error.len() == surface.mesh.positions.len() && maps.patch.len() == maps.error.len();
+    let maps_ok =
+        !maps.positions.is_empty() && maps.error.len() == maps.positions.len() && maps.patch.len() == maps.error.len();
     let map_tol = if maps.tolerance > 0.0 {
         maps.tolerance
     } else {

@@ -22,26 +22,22 @@ pub(super) fn view_data(
 ) -> serde_json::Value {
     let nz = surface.normalization;
     let local = |p: DVec3| nz.to_model(p) - nz.center;
-    let positions: Vec<f32> = surface
-        .mesh
-        .positions
+    // The surface as the maps are drawn on it (the sample mesh), or bare when there are no maps.
+    let (mesh_positions, mesh_triangles) = if maps_ok {
+        (&maps.positions, &maps.triangles)
+    } else {
+        (&surface.mesh.positions, &surface.mesh.triangles)
+    };
+    let positions: Vec<f32> = mesh_positions
         .iter()
         .flat_map(|&p| local(p).to_array().map(|x| x as f32))
         .collect();
-    let vertices = surface.mesh.positions.len();
+    let vertices = mesh_positions.len();
     let wide = vertices > u16::MAX as usize;
     let indices: Vec<u8> = if wide {
-        surface
-            .mesh
-            .triangles
-            .iter()
-            .flatten()
-            .flat_map(|i| i.to_le_bytes())
-            .collect()
+        mesh_triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect()
     } else {
-        surface
-            .mesh
-            .triangles
+        mesh_triangles
             .iter()
             .flatten()
             .flat_map(|&i| (i as u16).to_le_bytes())
@@ -90,7 +86,7 @@ pub(super) fn view_data(
     let (r1, r2) = cone_model.radii();
     serde_json::json!({
         "vertices": vertices,
-        "triangles": surface.mesh.triangles.len(),
+        "triangles": mesh_triangles.len(),
         "index_bits": if wide { 32 } else { 16 },
         "positions": base64(&f32_bytes(&positions)),
         "indices": base64(&indices),
