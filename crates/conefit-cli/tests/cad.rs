@@ -1,8 +1,11 @@
 //! CAD input end to end: `conefit info` lists the faces of IGES and STEP models, `--faces` picks them, malformed
-//! files fail with the file and line, and `conefit fit` runs on the propeller face.
+//! files fail with the file and line, and `conefit fit` runs on the propeller face (and on its own tessellation,
+//! to within a few percent).
 
 mod common;
 use common::*;
+use conefit::geom::DVec3;
+use conefit::surface::{Surface, SurfaceOptions};
 use serde_json::Value;
 
 fn info_json(args: &[&str]) -> Value {
@@ -278,4 +281,36 @@ fn fit_runs_on_the_propeller_face() {
     for name in ["report.html", "scene.glb", "surface-error.ply"] {
         assert!(out.join(name).exists(), "{name}");
     }
+
+    // The result does not hang on the tessellation: the same face as a fine OBJ mesh (its own tessellation at
+    // the default chord, written by the project) is fitted without its exact geometry, to within a few
+    // percent of the face's area.
+    let surface = Surface::open(&propeller, &SurfaceOptions::default()).unwrap();
+    let nz = surface.normalization;
+    let positions: Vec<DVec3> = surface.mesh.positions.iter().map(|&p| nz.to_model(p)).collect();
+    let obj = dir.path().join("propeller.obj");
+    conefit::surface::write::write_mesh(&obj, &positions, &surface.mesh.triangles).unwrap();
+    let out_obj = dir.path().join("out-obj");
+    let o = conefit(&[
+        "fit",
+        obj.to_str().unwrap(),
+        "--normalized",
+        "--length",
+        "0.2",
+        "--slope",
+        "0.1",
+        "--width",
+        "0.02",
+        "-q",
+        "-o",
+        out_obj.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let m = json(&out_obj.join("report.json"));
+    let (exact, mesh) = (r["coverage"].as_f64().unwrap(), m["coverage"].as_f64().unwrap());
+    assert!(exact > 0.03 && mesh > 0.03, "{exact} {mesh}");
+    assert!(
+        (exact - mesh).abs() <= 0.02,
+        "exact faces {exact}, their tessellation {mesh}"
+    );
 }
