@@ -186,6 +186,21 @@ impl Footpoint {
     }
 }
 
+/// Which boundary vertices have a triangle not around them within `gap` (an unstitched seam runs there), in
+/// parallel.
+fn seams(mesh: &Mesh, topology: &Topology, bvh: &Bvh, gap: f64) -> Vec<bool> {
+    (0..mesh.positions.len() as u32)
+        .into_par_iter()
+        .map(|v| {
+            topology.vertex_on_boundary[v as usize] && {
+                let fan = topology.faces_of(v);
+                bvh.closest_where(mesh.positions[v as usize], fan.first().copied(), |t| !fan.contains(&t))
+                    .is_some_and(|c| c.distance <= gap)
+            }
+        })
+        .collect()
+}
+
 /// A design surface ready for queries, in the internal normalised frame (see [`Normalization`]).
 pub struct Surface {
     /// The cleaned mesh in internal coordinates.
@@ -206,6 +221,9 @@ pub struct Surface {
     /// one seam of the surface (CAD faces tessellated apart: twice the chord; meshes: twice the weld
     /// tolerance): at a footpoint on a boundary, pieces that come this close decide the side too.
     pub seam_gap: f64,
+    /// Per vertex: on the boundary, with a triangle not around it within [`Surface::seam_gap`] (the boundary
+    /// runs along another piece: an unstitched seam).
+    pub seam_vertices: Vec<bool>,
     bvh: Bvh,
 }
 
@@ -322,9 +340,11 @@ impl Surface {
         let pseudo_normals = sign::PseudoNormals::build(&mesh, &face_normals);
         let weld = options.weld_tolerance * bbox.size().length() / scale;
         let seam_gap = 2.0 * if exact.is_some() { options.chord.max(weld) } else { weld };
+        let seam_vertices = seams(&mesh, &topology, &bvh, seam_gap);
         Ok(Surface {
             pseudo_normals,
             seam_gap,
+            seam_vertices,
             mesh,
             topology,
             normalization,
@@ -576,6 +596,10 @@ impl Surface {
                 w
             });
         let own = pn(triangle, bary);
+        // An open boundary, away from any other piece: no need to look for one.
+        if !t.iter().any(|&v| self.seam_vertices[v as usize]) {
+            return r.dot(own) < -0.5 * distance;
+        }
         // The triangles around the own feature: its corner's fan, or the triangle itself on an edge.
         let corners = sign::feature(&self.mesh, triangle, bary);
         let star: &[u32] = match corners[..] {
