@@ -50,17 +50,18 @@ impl PseudoNormals {
     pub fn at(&self, mesh: &Mesh, topology: &Topology, face_normals: &[DVec3], triangle: u32, bary: [f64; 3]) -> DVec3 {
         let f = triangle as usize;
         let own = face_normals[f];
-        let zero: Vec<usize> = (0..3).filter(|&k| bary[k] <= ON_FEATURE).collect();
         let t = mesh.triangles[f];
-        let n = match zero.len() {
-            // A corner: the vertex whose weight is not zero.
+        let zeros = (0..3).filter(|&k| bary[k] <= ON_FEATURE).count();
+        let n = match zeros {
+            // A corner: the vertex with the largest weight.
             2 => {
-                let k = (0..3).find(|k| !zero.contains(k)).unwrap_or(0);
+                let k = (0..3).max_by(|&i, &j| bary[i].total_cmp(&bary[j])).unwrap_or(0);
                 self.vertex[t[k] as usize]
             }
             // An edge: the one opposite the zero weight, from corner k + 1 to corner k + 2 (edge k + 1).
             1 => {
-                let e = (zero[0] + 1) % 3;
+                let z = (0..3).find(|&k| bary[k] <= ON_FEATURE).unwrap_or(0);
+                let e = (z + 1) % 3;
                 match topology.neighbors[f][e] {
                     BOUNDARY => own,
                     NON_MANIFOLD => {
