@@ -519,9 +519,7 @@ mod tests {
             assert!(v.x.abs() < 1e-12 && (v.y.abs() - (1.0 - c * c).sqrt()).abs() < 1e-12 && (v.z - c).abs() < 1e-12);
         }
         // Convex sphere: none.
-        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), c)
-            .dirs()
-            .is_empty());
+        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), c).dirs().is_empty());
         // Plane: isotropic, and the closest direction keeps the current heading.
         let p = admissible_directions(&fp(0.0, 0.0, 0.1), c);
         assert!(p.isotropic);
@@ -537,11 +535,15 @@ mod tests {
         for v in e.dirs() {
             assert!((hess(k1) * v.x * v.x + hess(k2) * v.y * v.y).abs() < 1e-12);
         }
-        assert!(admissible_directions(&fp(k1, k2, 0.2), c)
-            .dirs()
-            .is_empty());
+        assert!(admissible_directions(&fp(k1, k2, 0.2), c).dirs().is_empty());
         // The point on the other side: curvatures turn with the normal.
-        let below = admissible_directions(&Footpoint { inside: true, ..fp(2.0, 0.0, 0.1) }, c);
+        let below = admissible_directions(
+            &Footpoint {
+                inside: true,
+                ..fp(2.0, 0.0, 0.1)
+            },
+            c,
+        );
         assert_eq!(below.dirs().len(), 2);
         assert!(below.dirs().iter().all(|v| (v.z + c).abs() < 1e-12));
     }

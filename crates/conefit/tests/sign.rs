@@ -80,7 +80,9 @@ fn queries(positions: &[DVec3], triangles: &[[u32; 3]], seed: u64) -> Vec<DVec3>
     let mut rng = Rng(seed);
     let (lo, hi) = positions
         .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
     let size = (hi - lo).max_element();
     let mut centres: Vec<DVec3> = positions.to_vec();
     for t in triangles {
@@ -163,7 +165,14 @@ fn thin_edges_of_exact_cad_faces_have_the_right_side() {
             let (u, v) = (DVec3::AXES[(axis + 1) % 3], DVec3::AXES[(axis + 2) % 3]);
             // u x v = the axis: the normal is outward for s > 0; swap for s < 0.
             let (u, v) = if s > 0.0 { (u, v) } else { (v, u) };
-            let surface = plane(n * b[axis], u, v, [-b.dot(u.abs()), b.dot(u.abs())], [-b.dot(v.abs()), b.dot(v.abs())]).unwrap();
+            let surface = plane(
+                n * b[axis],
+                u,
+                v,
+                [-b.dot(u.abs()), b.dot(u.abs())],
+                [-b.dot(v.abs()), b.dot(v.abs())],
+            )
+            .unwrap();
             faces.push(CadFace {
                 kind: "PLANE".into(),
                 id: format!("#{}", faces.len() + 1),
@@ -184,7 +193,10 @@ fn thin_edges_of_exact_cad_faces_have_the_right_side() {
     };
     let surface = Surface::from_cad("slab".into(), model, CadFormat::Step, &SurfaceOptions::default()).unwrap();
     assert!(surface.exact.is_some());
-    assert_eq!(surface.topology.boundary_edges, 0, "the faces' tessellations meet at their edges");
+    assert_eq!(
+        surface.topology.boundary_edges, 0,
+        "the faces' tessellations meet at their edges"
+    );
     let corners: Vec<DVec3> = (0..8)
         .map(|i| DVec3::new([-1.0, 1.0][i & 1], [-1.0, 1.0][(i >> 1) & 1], [-1.0, 1.0][i >> 2]) * b)
         .collect();

@@ -93,6 +93,10 @@ impl Leaf {
     }
 }
 
+/// Queries farther than this from the origin (in any coordinate) are answered by testing every triangle: the
+/// f32 boxes and bounds of the tree cannot hold their squared distances.
+const FAR: f64 = 1e18;
+
 /// A closest-point hierarchy over a triangle mesh.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
@@ -207,6 +211,9 @@ impl Bvh {
             margin: 1e-6 * (1.0 + x.abs().max_element()),
             found: (0, DVec3::ZERO, [0.0; 3]),
         };
+        if !(x.abs().max_element() <= FAR) {
+            return self.far(x);
+        }
         if let Some(&k) = hint.and_then(|h| self.slot.get(h as usize)) {
             s.exact(k as usize);
         }
@@ -227,6 +234,32 @@ impl Bvh {
         })
     }
 
+    /// The closest point to a query too far for the f32 tree ([`FAR`]): every triangle tested, in coordinates
+    /// divided by the query's largest one (so that no square overflows; the distance may still be infinite
+    /// near f64::MAX).
+    fn far(&self, x: DVec3) -> Option<Closest> {
+        let m = x.abs().max_element();
+        let xs = x / m;
+        let mut best: Option<(f64, usize, DVec3, [f64; 3])> = None;
+        for (k, &id) in self.ids.iter().enumerate() {
+            if id == u32::MAX {
+                continue;
+            }
+            let [a, b, c] = self.corners[k].map(|p| p / m);
+            let (p, w) = closest_point_on_triangle(xs, a, b, c);
+            let d = p.distance(xs);
+            if d.is_finite() && best.is_none_or(|(bd, ..)| d < bd) {
+                best = Some((d, k, p * m, w));
+            }
+        }
+        best.map(|(d, k, point, bary)| Closest {
+            point,
+            triangle: self.ids[k],
+            bary,
+            distance: d * m,
+        })
+    }
+
     fn traverse(&self, s: &mut Search) {
         let xf = s.xf;
         let mut stack: Vec<(u32, f32)> = Vec::new();
@@ -240,7 +273,8 @@ impl Bvh {
             let mut hits = [(0usize, 0.0f32); 4];
             let mut nh = 0;
             for (lane, &d) in d2.iter().enumerate() {
-                if d < s.limit {
+                // An empty lane (index u32::MAX) is never visited, whatever its distance came out as.
+                if d < s.limit && nd.index[lane] != u32::MAX {
                     let mut i = nh;
                     while i > 0 && hits[i - 1].1 > d {
                         hits[i] = hits[i - 1];
@@ -473,5 +507,37 @@ mod tests {
         let bvh = Bvh::build(&[DVec3::ZERO, DVec3::X, DVec3::Y], &[[0, 1, 2]]);
         assert!(bvh.closest(DVec3::NAN, None).is_none());
         assert!(bvh.closest(DVec3::ONE, Some(7)).is_some());
+    }
+
+    #[test]
+    fn huge_queries_are_answered_exactly() {
+        // Beyond f32 (a tool of width 1e300 puts its seeds there) and just within it, on a tree of many levels.
+        let mut rng = crate::synth::SplitMix64::new(5);
+        let positions: Vec<DVec3> = (0..600)
+            .map(|_| DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()))
+            .collect();
+        let triangles: Vec<[u32; 3]> = (0..200u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let bvh = Bvh::build(&positions, &triangles);
+        for x in [
+            DVec3::new(1e100, 0.0, 0.0),
+            DVec3::new(-3e38, 2e38, 1.0),
+            DVec3::new(0.5, 1e19, -1e17),
+            DVec3::splat(1e17),
+        ] {
+            let c = bvh.closest(x, Some(3)).expect("a finite query has a closest point");
+            let b = brute(&positions, &triangles, x);
+            assert!((c.distance - b).abs() <= 1e-12 * b, "{x}: {} vs {b}", c.distance);
+            assert!(c.triangle < 200 && c.point.is_finite());
+        }
+        // Squared distances beyond f64: the distance is still right to rounding.
+        let x = DVec3::new(1e300, -1e300, 0.0);
+        let c = bvh.closest(x, None).expect("a finite query has a closest point");
+        assert!(
+            (c.distance / (2f64.sqrt() * 1e300) - 1.0).abs() < 1e-12,
+            "{}",
+            c.distance
+        );
+        assert!(bvh.closest(DVec3::splat(f64::MAX), None).is_some());
+        assert!(bvh.closest(DVec3::new(f64::INFINITY, 0.0, 0.0), None).is_none());
     }
 }

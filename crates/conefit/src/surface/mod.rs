@@ -504,7 +504,11 @@ impl Surface {
             // the normal line); where Newton stopped on the face's edge, the mesh's feature does.
             let r = x - foot.point;
             let along = r.dot(foot.normal);
-            let inside = if along.abs() >= 0.5 * r.length() { along < 0.0 } else { inside };
+            let inside = if along.abs() >= 0.5 * r.length() {
+                along < 0.0
+            } else {
+                inside
+            };
             return Footpoint {
                 triangle,
                 bary,

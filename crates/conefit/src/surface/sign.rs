@@ -47,14 +47,7 @@ impl PseudoNormals {
     /// the sum of the normals of the faces sharing the edge on an edge (all of them at a non-manifold edge, the
     /// one face at a boundary edge), the vertex normal at a corner. Falls back to the face normal where a sum
     /// cancels.
-    pub fn at(
-        &self,
-        mesh: &Mesh,
-        topology: &Topology,
-        face_normals: &[DVec3],
-        triangle: u32,
-        bary: [f64; 3],
-    ) -> DVec3 {
+    pub fn at(&self, mesh: &Mesh, topology: &Topology, face_normals: &[DVec3], triangle: u32, bary: [f64; 3]) -> DVec3 {
         let f = triangle as usize;
         let own = face_normals[f];
         let zero: Vec<usize> = (0..3).filter(|&k| bary[k] <= ON_FEATURE).collect();
