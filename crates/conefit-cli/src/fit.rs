@@ -30,9 +30,11 @@ pub fn tolerances(given: Option<f64>, normalized: bool, scale: f64) -> Result<(f
     let t = given.unwrap_or(if normalized { 5e-4 } else { 5e-4 * scale });
     if !(t > 0.0 && t.is_finite()) {
         return Err(Failure::usage(format!(
-            "the tolerance must be a positive number (got {t})"
+            "--tolerance: the tolerance must be a positive number (got {t})"
         )));
     }
+    let size = if normalized { 1.0 } else { scale };
+    conefit::limits::check_tolerance(t, size).map_err(|e| Failure::usage(format!("--tolerance: {e}")))?;
     Ok(if normalized { (t * scale, t) } else { (t, t / scale) })
 }
 

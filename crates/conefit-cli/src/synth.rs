@@ -34,12 +34,22 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<(), Failure> {
     let motion = a.motion.motion();
+    // The built-in motions are about unit size: the tool is checked against a part of that size.
+    let cone = Cone {
+        length: a.length,
+        slope: a.slope,
+        width: a.width,
+    };
+    if let Err(e) = conefit::limits::check_tool(&conefit::Tool::cone(cone), 1.0) {
+        let flag = match e.what {
+            conefit::limits::Quantity::Length => "--length",
+            conefit::limits::Quantity::Width => "--width",
+            _ => "--slope and --width",
+        };
+        return Err(Failure::usage(format!("{flag}: {e}")));
+    }
     let spec = EnvelopeSpec {
-        cone: Cone {
-            length: a.length,
-            slope: a.slope,
-            width: a.width,
-        },
+        cone,
         motion,
         extend: a.extend,
         sheet: a.sheet,

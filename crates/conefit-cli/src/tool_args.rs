@@ -2,6 +2,7 @@
 
 use crate::Failure;
 use conefit::collision::{CheckMesh, CheckOptions, Checker};
+use conefit::limits::Quantity;
 use conefit::surface::Normalization;
 use conefit::synth::Motion;
 use conefit::{Cone, Cylinder, Surface, SurfaceOptions, Tool};
@@ -31,10 +32,40 @@ pub struct FaceList(pub Vec<usize>);
 
 fn parse_chord(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(c) if c > 0.0 && c <= 0.1 => Ok(c),
-        Ok(c) => Err(format!("{c} is not a relative chord in (0, 0.1]")),
+        Ok(c) => conefit::limits::check_chord(c).map(|()| c).map_err(|e| e.to_string()),
         Err(e) => Err(format!("'{s}' is not a number: {e}")),
     }
+}
+
+/// The argument that gave a quantity of the tool (for the messages of the range checks).
+fn flag(what: Quantity, radii: bool) -> &'static str {
+    match what {
+        Quantity::Length => "--length",
+        Quantity::Width | Quantity::Radius1 | Quantity::Radius2 if radii => "--radii",
+        Quantity::Width => "--width",
+        Quantity::Radius1 | Quantity::Radius2 => "--slope and --width",
+        Quantity::ShankDiameter | Quantity::ShankLength => "--shank",
+        Quantity::HolderDiameter | Quantity::HolderLength => "--holder",
+        Quantity::Tolerance => "--tolerance",
+        Quantity::Chord => "--chord",
+    }
+}
+
+/// The part's size in the units the user gives lengths in: 1 with --normalized, else the model's longest
+/// bounding-box side.
+fn user_size(normalized: bool, nz: &Normalization) -> f64 {
+    if normalized {
+        1.0
+    } else {
+        nz.scale
+    }
+}
+
+/// Refuses (exit code 2) a tool, given in the user's units, whose lengths are absurd for the part
+/// ([`conefit::limits::check_tool`]).
+fn check_ranges(tool: &Tool, radii: bool, normalized: bool, nz: &Normalization) -> Result<(), Failure> {
+    conefit::limits::check_tool(tool, user_size(normalized, nz))
+        .map_err(|e| Failure::usage(format!("{}: {e}", flag(e.what, radii))))
 }
 
 /// Parses a face list like "0,3,5-7" (sorted, without repeats).
@@ -147,6 +178,7 @@ impl ToolArgs {
             _ => return Err(Failure::usage("give the tool as --slope and --width, or as --radii")),
         }
         .map_err(Failure::usage)?;
+        check_ranges(&Tool::cone(given), self.radii.is_some(), self.normalized, nz)?;
         Ok(if self.normalized {
             (given.scaled(nz.scale), given)
         } else {
@@ -180,6 +212,16 @@ impl CheckArgs {
     /// The whole tool in model units and internal units (`cone` given in both), refused (exit code 2) when a
     /// cylinder is impossible.
     pub fn tools(&self, cones: (Cone, Cone), normalized: bool, nz: &Normalization) -> Result<(Tool, Tool), Failure> {
+        let given = |v: Option<(f64, f64)>, what: &str| -> Result<Option<Cylinder>, Failure> {
+            v.map(|(d, h)| Cylinder::new(d, h).map_err(|e| Failure::usage(format!("--{what}: {e}"))))
+                .transpose()
+        };
+        let as_given = Tool {
+            cone: if normalized { cones.1 } else { cones.0 },
+            shank: given(self.shank, "shank")?,
+            holder: given(self.holder, "holder")?,
+        };
+        check_ranges(&as_given, false, normalized, nz)?;
         let cylinder = |v: Option<(f64, f64)>, what: &str| -> Result<Option<Cylinder>, Failure> {
             v.map(|(d, h)| {
                 let (d, h) = if normalized {

@@ -20,6 +20,7 @@ pub mod collision;
 pub mod evaluate;
 pub mod export;
 pub mod geom;
+pub mod limits;
 pub mod linalg;
 pub mod lines;
 pub mod motion;
