@@ -23,6 +23,7 @@ pub mod geom;
 pub mod limits;
 pub mod linalg;
 pub mod lines;
+pub mod memory;
 pub mod motion;
 pub mod movability;
 pub mod optimize;

@@ -3,6 +3,7 @@
 
 use super::topology::{edge, for_each_edge, sorted_half_edges};
 use crate::geom::DVec3;
+use crate::memory::{try_with_capacity, MemoryError};
 use hashbrown::HashMap;
 use serde::Serialize;
 
@@ -45,6 +46,8 @@ pub enum CleanError {
     NothingLeft { degenerate: usize, duplicate: usize },
     #[error("the mesh has {0} vertices; at most 4294967294 are supported")]
     TooLarge(usize),
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
 }
 
 /// Welds, drops degenerate and duplicate triangles, removes unused vertices and orients faces consistently
@@ -72,10 +75,11 @@ pub fn clean_with_map(
         weld_tolerance: tol,
         ..Default::default()
     };
-    let (welded, map) = weld(positions, tol);
+    let (welded, map) = weld(positions, tol)?;
 
     // Drop degenerate triangles, then duplicates (keeping the first).
-    let mut tris: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+    let what = || format!("cleaning the {} triangles", triangles.len());
+    let mut tris: Vec<[u32; 3]> = try_with_capacity(triangles.len(), what)?;
     for t in triangles {
         let t = [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]];
         if is_degenerate(&welded, t) {
@@ -84,15 +88,12 @@ pub fn clean_with_map(
             tris.push(t);
         }
     }
-    let mut keyed: Vec<([u32; 3], u32)> = tris
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let mut k = *t;
-            k.sort_unstable();
-            (k, i as u32)
-        })
-        .collect();
+    let mut keyed: Vec<([u32; 3], u32)> = try_with_capacity(tris.len(), what)?;
+    keyed.extend(tris.iter().enumerate().map(|(i, t)| {
+        let mut k = *t;
+        k.sort_unstable();
+        (k, i as u32)
+    }));
     keyed.sort_unstable();
     let mut keep = vec![true; tris.len()];
     for w in keyed.windows(2) {
@@ -142,11 +143,18 @@ pub fn clean_with_map(
 
 /// Merges positions closer than `tol` into the first of them (in input order, so deterministic).
 /// Returns the representatives and the map from input position to representative.
-fn weld(positions: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<u32>) {
-    let mut reps: Vec<DVec3> = Vec::with_capacity(positions.len() / 2 + 1);
-    let mut map = Vec::with_capacity(positions.len());
+fn weld(positions: &[DVec3], tol: f64) -> Result<(Vec<DVec3>, Vec<u32>), MemoryError> {
+    let what = || format!("welding the {} positions", positions.len());
+    let failed = |_| MemoryError {
+        what: what(),
+        needed: positions.len() as u64 * 48,
+        available: crate::memory::available().unwrap_or(0),
+    };
+    let mut reps: Vec<DVec3> = try_with_capacity(positions.len() / 2 + 1, what)?;
+    let mut map = try_with_capacity(positions.len(), what)?;
     if !(tol > 0.0) {
-        let mut exact: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+        let mut exact: HashMap<[u64; 3], u32> = HashMap::new();
+        exact.try_reserve(positions.len()).map_err(failed)?;
         for p in positions {
             let key = [p.x, p.y, p.z].map(|c| (c + 0.0).to_bits()); // + 0.0 makes -0 and 0 one key
             let id = *exact.entry(key).or_insert_with(|| {
@@ -155,13 +163,14 @@ fn weld(positions: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<u32>) {
             });
             map.push(id);
         }
-        return (reps, map);
+        return Ok((reps, map));
     }
     // Cells four tolerances wide: a position needs to look into a neighbouring cell only along an axis on
     // which it lies within one tolerance of the cell's side. Each cell chains its representatives.
     let inv = 1.0 / (4.0 * tol);
-    let mut head: HashMap<[i64; 3], u32> = HashMap::with_capacity(positions.len());
-    let mut next: Vec<u32> = Vec::with_capacity(positions.len() / 2 + 1);
+    let mut head: HashMap<[i64; 3], u32> = HashMap::new();
+    head.try_reserve(positions.len()).map_err(failed)?;
+    let mut next: Vec<u32> = try_with_capacity(positions.len() / 2 + 1, what)?;
     let tol2 = tol * tol;
     for p in positions {
         let q = *p * inv;
@@ -201,7 +210,7 @@ fn weld(positions: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<u32>) {
         }
         map.push(found);
     }
-    (reps, map)
+    Ok((reps, map))
 }
 
 /// Two corners coincide, or the corners are collinear to within rounding of the longest edge.

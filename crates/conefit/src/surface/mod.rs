@@ -72,6 +72,11 @@ pub enum SurfaceError {
     Faces { path: String, source: exact::FaceError },
     #[error("{path}: the surface has no extent (all vertices coincide)")]
     NoExtent { path: String },
+    #[error("{path}: {source}")]
+    Memory {
+        path: String,
+        source: crate::memory::MemoryError,
+    },
 }
 
 impl SurfaceError {
@@ -266,6 +271,15 @@ impl Surface {
         exact: Option<exact::ExactParts>,
         options: &SurfaceOptions,
     ) -> Result<Surface, SurfaceError> {
+        // Refused up front when its size alone needs more memory than there is (rather than aborting midway).
+        let needed = (triangles.len() as u64).saturating_mul(crate::memory::BYTES_PER_TRIANGLE);
+        crate::memory::check(needed, || {
+            format!("preparing the {} triangles of the surface", triangles.len())
+        })
+        .map_err(|source| SurfaceError::Memory {
+            path: name.clone(),
+            source,
+        })?;
         let (mut mesh, clean, vertex_of_input) = mesh::clean_with_map(positions, triangles, options.weld_tolerance)
             .map_err(|source| SurfaceError::Clean {
                 path: name.clone(),

@@ -113,13 +113,24 @@ pub fn read_cad_bytes(
     }
 }
 
-/// The bytes of a file, or an error naming it.
+/// The bytes of a file, or an error naming it (also when the memory available cannot hold them).
 pub fn read_file(path: &Path) -> Result<Vec<u8>, ReadError> {
-    std::fs::read(path).map_err(|e| ReadError {
+    use std::io::Read;
+    let error = |message: String| ReadError {
         path: path.to_path_buf(),
         location: None,
-        message: format!("cannot read the file: {e}"),
-    })
+        message,
+    };
+    let mut file = std::fs::File::open(path).map_err(|e| error(format!("cannot read the file: {e}")))?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let what = || format!("reading the file ({} bytes)", len);
+    crate::memory::check(len, what).map_err(|e| error(e.to_string()))?;
+    let mut bytes = Vec::new();
+    crate::memory::try_reserve(&mut bytes, usize::try_from(len).unwrap_or(usize::MAX), what)
+        .map_err(|e| error(e.to_string()))?;
+    file.read_to_end(&mut bytes)
+        .map_err(|e| error(format!("cannot read the file: {e}")))?;
+    Ok(bytes)
 }
 
 /// Reads a mesh file, detecting its format by content.

@@ -71,8 +71,10 @@ pub(super) fn read_binary(bytes: &[u8], looks_text: bool) -> Result<RawMesh, Fai
         ));
     }
     let n = n as usize;
-    mesh.positions.reserve_exact(3 * n);
-    mesh.triangles.reserve_exact(n);
+    let what = || format!("the {n} triangles of the binary STL");
+    crate::memory::try_reserve(&mut mesh.positions, 3 * n, what)
+        .and_then(|()| crate::memory::try_reserve(&mut mesh.triangles, n, what))
+        .map_err(|e| at_byte(80, e.to_string()))?;
     let body = bytes.get(HEADER..HEADER + 50 * n).unwrap_or(&[]);
     for (t, rec) in body.chunks_exact(50).enumerate() {
         for v in 0..3 {
