@@ -11,7 +11,7 @@ use super::shells::Shells;
 use super::{CheckMesh, CheckPart};
 use crate::geom::DVec3;
 use crate::surface::cad::CadModel;
-use crate::surface::nurbs::Tessellation;
+use crate::surface::nurbs::{Tessellation, TrimmedSurface};
 use crate::surface::read::{self, ReadError};
 use crate::surface::{Normalization, Surface};
 use rayon::prelude::*;
@@ -43,7 +43,12 @@ pub enum CheckError {
     Read(#[from] ReadError),
     #[error("check surface {path}: the file holds no triangles")]
     Empty { path: String },
+    #[error("the check surfaces: {0}")]
+    Memory(#[from] crate::memory::MemoryError),
 }
+
+/// What a triangle of a check surface takes (its tessellation, the check mesh and its box tree), bytes.
+pub const BYTES_PER_CHECK_TRIANGLE: u64 = 256;
 
 /// What the builder knows of the fit.
 struct Frame<'a> {
@@ -63,18 +68,18 @@ impl Frame<'_> {
     }
 
     /// The tessellations of the faces of a model that are machined or within reach, or (`shells`) those in a
-    /// closed shell, with the frame's chord (model units); None for the others.
+    /// closed shell, with the frame's chord (model units); None for the others. Refused up front when the
+    /// planned grids need more memory than is available ([`BYTES_PER_CHECK_TRIANGLE`] a triangle).
     fn tessellations(
         &self,
         model: &CadModel,
         machined: &(dyn Fn(usize) -> bool + Sync),
         shells: bool,
-    ) -> Vec<Option<Tessellation>> {
+    ) -> Result<Vec<Option<Tessellation>>, CheckError> {
         let in_shell: Vec<bool> = (0..model.faces.len())
             .map(|i| shells && model.shells.iter().any(|s| s.closed && s.faces.contains(&i)))
             .collect();
-        (0..model.faces.len())
-            .into_par_iter()
+        let wanted: Vec<Option<&TrimmedSurface>> = (0..model.faces.len())
             .map(|i| {
                 let g = model.faces[i].geometry.as_ref()?;
                 let wanted = if shells {
@@ -82,9 +87,25 @@ impl Frame<'_> {
                 } else {
                     machined(i) || self.reachable(g.surface.control_bounds())
                 };
-                wanted.then(|| g.tessellate(self.chord))
+                wanted.then_some(g)
             })
-            .collect()
+            .collect();
+        let estimate: usize = wanted
+            .par_iter()
+            .map(|g| g.map_or(0, |g| g.triangle_estimate(self.chord)))
+            .sum();
+        let needed = (estimate as u64).saturating_mul(BYTES_PER_CHECK_TRIANGLE);
+        crate::memory::check(needed, || {
+            format!(
+                "tessellating {} faces at a chord of {:.3e} (about {estimate} triangles)",
+                wanted.iter().flatten().count(),
+                self.chord
+            )
+        })?;
+        Ok(wanted
+            .into_par_iter()
+            .map(|g| g.map(|g| g.tessellate(self.chord)))
+            .collect())
     }
 
     /// The faces of a model as check parts (those within reach, and of them only the triangles within reach),
@@ -177,7 +198,7 @@ pub fn build_checks(
         (Some((_, model)), Some(exact)) => {
             let used: Vec<usize> = exact.faces.iter().map(|(i, _)| *i).collect();
             let machined = |i: usize| used.contains(&i);
-            let tess = frame.tessellations(model, &machined, false);
+            let tess = frame.tessellations(model, &machined, false)?;
             let (p, c, u) = frame.model_parts(model, &tess, &|i| face_label(model, i), &machined);
             drop(tess);
             parts.extend(p);
@@ -190,7 +211,7 @@ pub fn build_checks(
                 chord: nz.length_to_model(tolerance),
                 ..frame
             };
-            shells = Shells::of_model(model, &coarse.tessellations(model, &|_| false, true), nz);
+            shells = Shells::of_model(model, &coarse.tessellations(model, &|_| false, true)?, nz);
         }
         _ => {
             parts.push(CheckPart {
@@ -226,7 +247,7 @@ fn file_parts(
     if let Some(format) = read::cad_format(&bytes, path) {
         let model = read::read_cad_bytes(&bytes, path, format)?;
         warnings.extend(model.warnings.iter().map(|w| format!("check surface {name}: {w}")));
-        let tess = frame.tessellations(&model, &|_| false, false);
+        let tess = frame.tessellations(&model, &|_| false, false)?;
         let label = |i: usize| format!("{name} {}", face_label(&model, i));
         let (parts, chord, unchecked) = frame.model_parts(&model, &tess, &label, &|_| false);
         if parts.is_empty() && unchecked.is_empty() {

@@ -19,8 +19,12 @@ use rayon::prelude::*;
 /// Neighbourhoods grow ring by ring until they hold at least this many vertices (quartic jets have 15 unknowns;
 /// on a regular mesh three rings hold 37 vertices) ...
 pub const MIN_POINTS: usize = 30;
-/// ... but never beyond this many rings.
+/// ... but never beyond this many rings, nor beyond this many points (a vertex shared by thousands of triangles,
+/// the centre of a fan-triangulated polygon or a pole, would otherwise make every neighbour gather them all; a
+/// regular mesh's neighbourhoods hold 30 to 70).
 pub const MAX_RINGS: usize = 5;
+/// See [`MAX_RINGS`].
+pub const MAX_NEIGHBOURHOOD: usize = 512;
 /// Neighbourhoods of at least this many points get a quartic jet (curvature error O(h^3) instead of the cubic's
 /// O(h^2)); at least 14 a cubic, at least 7 a quadratic.
 const QUARTIC_POINTS: usize = 28;
@@ -126,7 +130,7 @@ struct Scratch {
     points: Vec<DVec3>,
 }
 
-/// The k-ring neighbourhood of `v` (including `v`) into `s.points`.
+/// The k-ring neighbourhood of `v` (including `v`) into `s.points`, cut at [`MAX_NEIGHBOURHOOD`] points.
 fn gather(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
     s.generation = s.generation.wrapping_add(1);
     if s.generation == 0 {
@@ -148,6 +152,9 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
                         s.stamp[w as usize] = generation;
                         s.next.push(w);
                         s.points.push(mesh.positions[w as usize]);
+                        if s.points.len() >= MAX_NEIGHBOURHOOD {
+                            return;
+                        }
                     }
                 }
             }

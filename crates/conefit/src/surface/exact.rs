@@ -4,9 +4,10 @@
 //! footpoint, with the exact normal and principal curvatures. Later stages see no difference but accuracy.
 
 use super::cad::CadModel;
-use super::nurbs::{LocalGeometry, TrimmedSurface};
+use super::nurbs::{LocalGeometry, Tessellation, TrimmedSurface};
 use crate::geom::DVec3;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Default chord error of the tessellation, relative to the longest side of the model's bounding box: a tenth
 /// of the default fitting tolerance (5e-4). The mesh serves the segmentation, the search tree and the first
@@ -34,6 +35,8 @@ pub enum FaceError {
     NoGeometry { index: usize, kind: String },
     #[error("face {index} has no triangles after tessellation (its trimmed region is empty)")]
     Empty { index: usize },
+    #[error(transparent)]
+    Memory(#[from] crate::memory::MemoryError),
 }
 
 /// The tessellation of a model's faces: a soup of positions (model units) and triangles, with the face and
@@ -42,6 +45,9 @@ pub struct TessellatedModel {
     pub positions: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
     pub parts: ExactParts,
+    /// The faces whose tessellation reached the size cap ([`super::nurbs::MAX_TRIANGLES`]) and the chord they
+    /// got instead of the one asked for.
+    pub warnings: Vec<String>,
 }
 
 /// The faces used and, per input position, the face (index into `faces`) and (u, v) it lies at.
@@ -51,7 +57,10 @@ pub struct ExactParts {
 }
 
 /// Tessellates the chosen faces (default: every free-form B-spline face) with the chord error `chord_rel` times the
-/// longest side of their control points' bounding box.
+/// longest side of their control points' bounding box. A face that would need more than
+/// [`super::nurbs::MAX_TRIANGLES`] is tessellated coarser (a warning names it and its chord); all faces together
+/// may have no more triangles than the memory available holds once the surface is built from them
+/// ([`crate::memory::BYTES_PER_TRIANGLE`] each; beyond: an error, and the remaining faces are not tessellated).
 pub fn tessellate_model(
     model: &CadModel,
     chosen: Option<&[usize]>,
@@ -86,11 +95,63 @@ pub fn tessellate_model(
         }
     }
     let chord = chord_rel * (hi - lo).max_element().max(1e-300);
-    let meshes: Vec<_> = faces.par_iter().map(|(_, f)| f.tessellate(chord)).collect();
+    let budget = crate::memory::triangle_budget(crate::memory::BYTES_PER_TRIANGLE);
+    // Refused at once when the plan of the grids alone says the triangles will not fit.
+    let estimate: usize = faces.par_iter().map(|(_, f)| f.triangle_estimate(chord)).sum();
+    if estimate > budget {
+        return Err(FaceError::Memory(crate::memory::MemoryError {
+            what: format!(
+                "the tessellation of the {} faces at a chord of {chord:.3e} (about {estimate} triangles)",
+                faces.len()
+            ),
+            needed: (estimate as u64).saturating_mul(crate::memory::BYTES_PER_TRIANGLE),
+            available: crate::memory::available().unwrap_or(0),
+        }));
+    }
+    let used = AtomicUsize::new(0);
+    let meshes: Vec<Option<Tessellation>> = faces
+        .par_iter()
+        .map(|(_, f)| {
+            // Past the budget the outcome is known (an error): the remaining faces are not tessellated.
+            if used.load(Ordering::Relaxed) > budget {
+                return None;
+            }
+            let m = f.tessellate(chord);
+            used.fetch_add(m.triangles.len(), Ordering::Relaxed);
+            Some(m)
+        })
+        .collect();
+    let total = used.load(Ordering::Relaxed);
+    if total > budget {
+        return Err(FaceError::Memory(crate::memory::MemoryError {
+            what: format!(
+                "the tessellation of the {} faces at a chord of {chord:.3e} (at least {total} triangles)",
+                faces.len()
+            ),
+            needed: (total as u64).saturating_mul(crate::memory::BYTES_PER_TRIANGLE),
+            available: crate::memory::available().unwrap_or(0),
+        }));
+    }
+    let mut warnings = Vec::new();
     let (mut positions, mut triangles, mut params) = (Vec::new(), Vec::new(), Vec::new());
+    let what = || format!("joining the tessellations of {} faces ({total} triangles)", faces.len());
+    crate::memory::try_reserve(&mut triangles, total, what)?;
     for (k, m) in meshes.into_iter().enumerate() {
+        let Some(m) = m else { continue };
         if m.triangles.is_empty() {
             return Err(FaceError::Empty { index: faces[k].0 });
+        }
+        if m.chord > chord * (1.0 + 1e-9) {
+            let f = &model.faces[faces[k].0];
+            warnings.push(format!(
+                "face {} ({} {}): its tessellation is capped at {} triangles: its chord is {:.3e} instead of \
+                 {chord:.3e} (footpoints stay exact; a coarser --chord avoids the cap)",
+                faces[k].0,
+                f.id,
+                f.kind,
+                m.triangles.len(),
+                m.chord
+            ));
         }
         let base = positions.len() as u32;
         positions.extend_from_slice(&m.positions);
@@ -101,6 +162,7 @@ pub fn tessellate_model(
         positions,
         triangles,
         parts: ExactParts { params, faces },
+        warnings,
     })
 }
 

@@ -250,6 +250,7 @@ impl Surface {
         })?;
         let mut s = Self::build(name, &t.positions, &t.triangles, Some(t.parts), options)?;
         s.source.warnings = model.warnings.clone();
+        s.source.warnings.extend(t.warnings);
         s.source.cad = Some((format, model));
         Ok(s)
     }

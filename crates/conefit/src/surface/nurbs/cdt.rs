@@ -19,6 +19,13 @@ const MAX_LEVEL: u8 = 10;
 const GRADING: f64 = 1.5;
 /// A quadtree square is subdivided while a finer piece lies within this many of its sizes.
 const REACH: f64 = 2.0;
+/// A segment longer than this many times the number of grid cells it crosses is measured by that number
+/// (it crosses a sliver cell).
+const SLIVER: f64 = 4.0;
+/// The most loop pieces of one face (the loops' points after simplification, their cuts at knot lines and to
+/// the grid, their grading): beyond, loops are simplified further and pieces no longer cut, so that the
+/// constraints, the cells they register in and the triangulation stay within the size cap.
+const MAX_PIECES: usize = MAX_TRIANGLES / 8;
 
 /// Distance from p to the segment [a, b] in the plane.
 fn segment_distance_2d(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -102,6 +109,20 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
             }
         }
     }
+    // Loops of more points than the pieces may be: simplified at four times the tolerance, again and again.
+    let mut tol = 0.05 * chord;
+    for _ in 0..40 {
+        if loops.iter().map(Vec::len).sum::<usize>() <= MAX_PIECES || !(tol > 0.0) {
+            break;
+        }
+        tol *= 4.0;
+        loops = loops
+            .iter()
+            .map(|l| simplify_loop(l, cells, tol))
+            .filter(|l| l.len() >= 3)
+            .collect();
+    }
+    let mut piece_budget = MAX_PIECES;
     let hu: Vec<f64> = (0..plan.nu.len())
         .map(|i| (cells.bu[i + 1] - cells.bu[i]) / plan.nu[i] as f64)
         .collect();
@@ -113,7 +134,15 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
         .map(|l| {
             let mut pieces = Vec::new();
             for i in 0..l.len() {
-                cut_edge(l[i], l[(i + 1) % l.len()], cells, &hu, &hv, chord, &mut pieces);
+                cut_edge(
+                    l[i],
+                    l[(i + 1) % l.len()],
+                    cells,
+                    (&hu, &hv),
+                    chord,
+                    &mut piece_budget,
+                    &mut pieces,
+                );
             }
             pieces
         })
@@ -127,7 +156,10 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
             overlapped(&grid.gv, p[1].min(q[1]) - mv, p[1].max(q[1]) + mv),
         )
     };
-    // Normalised length of a segment: in sizes of the grid cells it crosses (the largest).
+    // Normalised length of a segment: in sizes of the grid cells it crosses (the largest). A segment across a
+    // sliver cell (a knot span of two close knots, far narrower than its neighbours: its cut there was dropped)
+    // counts as long as the cells it crosses; measured in the sliver's width it would be cut into thousands of
+    // pieces, each grading and refining the triangulation around it.
     let norm_len = |p: &[f64; 2], q: &[f64; 2]| {
         let ((a0, a1), (b0, b1)) = cells_of(p, q, 0.0, 0.0);
         let mut l = 0.0f64;
@@ -137,7 +169,12 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
                 l = l.max(((q[0] - p[0]).abs() / cu).max((q[1] - p[1]).abs() / cv));
             }
         }
-        l
+        let crossed = (a1 - a0 + 1).max(b1 - b0 + 1) as f64;
+        if l > SLIVER * crossed {
+            crossed
+        } else {
+            l
+        }
     };
     // Pieces graded along each loop (none more than GRADING longer than its neighbour), then cut to that.
     let mut pieces: Vec<Piece> = Vec::new();
@@ -167,6 +204,8 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
             } else {
                 1
             };
+            let m = m.min(piece_budget.max(1));
+            piece_budget = piece_budget.saturating_sub(m);
             let at = |t: f64| [pc.a[0] + (pc.b[0] - pc.a[0]) * t, pc.a[1] + (pc.b[1] - pc.a[1]) * t];
             for r in 0..m {
                 let (pa, pb) = (

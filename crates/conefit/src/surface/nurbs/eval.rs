@@ -40,6 +40,46 @@ impl NurbsSurface {
         check_weights("surface", self.weights.as_deref(), n)
     }
 
+    /// Refuses a valid surface that no CAD system makes and whose tessellation could not mean anything: weights
+    /// whose largest is more than [`MAX_WEIGHT_RATIO`] times their smallest (the surface then collapses onto a
+    /// control point, and the refinement would spend its whole budget there), a control point farther than
+    /// [`MAX_COORDINATE`] from the origin (squared distances would overflow), or a parameter domain whose width is
+    /// not a positive finite number. Why, when refused. Assumes [`NurbsSurface::validate`] passed; never panics.
+    ///
+    /// [`MAX_WEIGHT_RATIO`]: super::MAX_WEIGHT_RATIO
+    /// [`MAX_COORDINATE`]: super::MAX_COORDINATE
+    pub fn check_extremes(&self) -> Result<(), String> {
+        if let Some(w) = self.weights.as_deref() {
+            let (lo, hi) = w
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            if !(hi <= super::MAX_WEIGHT_RATIO * lo) {
+                return Err(format!(
+                    "its weights range from {lo:e} to {hi:e}, a ratio above {:e}",
+                    super::MAX_WEIGHT_RATIO
+                ));
+            }
+        }
+        if let Some(i) = self
+            .ctrl
+            .iter()
+            .position(|p| !(p.abs().max_element() <= super::MAX_COORDINATE))
+        {
+            return Err(format!(
+                "control point {i} ({}) lies farther than {:e} from the origin",
+                self.ctrl[i],
+                super::MAX_COORDINATE
+            ));
+        }
+        let ([u0, u1], [v0, v1]) = self.domain();
+        for (name, w) in [("u", u1 - u0), ("v", v1 - v0)] {
+            if !(w > 0.0 && w.is_finite()) {
+                return Err(format!("its parameter domain in {name} is {w:e} wide"));
+            }
+        }
+        Ok(())
+    }
+
     /// The bounding box (min, max) of the control points; it contains the surface.
     pub fn control_bounds(&self) -> (DVec3, DVec3) {
         let mut lo = DVec3::INFINITY;

@@ -157,7 +157,7 @@ pub(super) struct Grid {
 
 const MAX_PER_SPAN: f64 = 1e7;
 
-fn triangle_estimate(nu: &[usize], nv: &[usize]) -> f64 {
+pub(super) fn triangle_estimate(nu: &[usize], nv: &[usize]) -> f64 {
     2.0 * nu.iter().sum::<usize>() as f64 * nv.iter().sum::<usize>() as f64
 }
 

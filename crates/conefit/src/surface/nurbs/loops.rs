@@ -12,14 +12,15 @@ pub(super) struct Piece {
 }
 
 /// Appends the pieces of the loop edge a -> b: cut at the knot lines it crosses, then within the local grid
-/// spacing and the chord bound.
+/// spacing (`h`: per knot interval in u and in v) and the chord bound, but into no more pieces than `budget`
+/// has left (then one piece per cut; the budget is spent).
 pub(super) fn cut_edge(
     a: [f64; 2],
     b: [f64; 2],
     cells: &Cells,
-    hu: &[f64],
-    hv: &[f64],
+    (hu, hv): (&[f64], &[f64]),
     chord: f64,
+    budget: &mut usize,
     pieces: &mut Vec<Piece>,
 ) {
     let mut ts = vec![0.0, 1.0];
@@ -66,7 +67,8 @@ pub(super) fn cut_edge(
         if bnd > chord {
             k = (k * (bnd / chord).sqrt()).ceil().clamp(1.0, 1e6);
         }
-        let k = k as usize;
+        let k = (k as usize).min((*budget).max(1));
+        *budget = budget.saturating_sub(k);
         for r in 0..k {
             let t0 = w[0] + (w[1] - w[0]) * r as f64 / k as f64;
             let t1 = if r + 1 == k {

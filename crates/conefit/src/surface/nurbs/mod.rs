@@ -63,6 +63,14 @@ pub struct TrimmedSurface {
 /// The highest degree supported (in each direction of a surface, and of a curve). `validate` refuses more.
 pub const MAX_DEGREE: usize = 31;
 
+/// The largest ratio of a surface's largest weight to its smallest that is accepted
+/// ([`NurbsSurface::check_extremes`]): the rational forms of conics and analytic surfaces stay within 10, and
+/// scaling all weights alike changes no ratio.
+pub const MAX_WEIGHT_RATIO: f64 = 1e6;
+
+/// The largest control-point coordinate accepted ([`NurbsSurface::check_extremes`]).
+pub const MAX_COORDINATE: f64 = 1e100;
+
 /// The most triangles [`TrimmedSurface::tessellate`] makes (about; the refinement stops once past it). A face
 /// whose chord would need more is tessellated coarser, uniformly, and [`Tessellation::chord`] says how coarse.
 pub const MAX_TRIANGLES: usize = 2_000_000;

@@ -5,6 +5,11 @@
 use super::project::Surf;
 use super::UvLoop;
 
+/// How far a trimming loop may leave the parameter domain along a direction that does not close, in widths of
+/// the domain in that direction: a little beyond is rounding of the file and is clamped; a loop farther out is
+/// not a boundary of the surface and is refused (it would otherwise be clamped into an arbitrary region).
+pub const FAR_OUTSIDE: f64 = 1.0;
+
 /// A closed polyline in unwrapped (u, v), and how many periods it goes around each closed direction.
 pub struct RawLoop {
     pub pts: Vec<[f64; 2]>,
@@ -239,6 +244,23 @@ pub fn assemble(
     let mut loops: Vec<(Vec<[f64; 2]>, bool, usize)> = Vec::new();
     let mut extents = Vec::new();
     for (k, (l, outer)) in plain.into_iter().enumerate() {
+        for d in (0..2).filter(|&d| !surf.closed[d]) {
+            let width = surf.hi[d] - surf.lo[d];
+            let beyond = l
+                .pts
+                .iter()
+                .map(|q| (surf.lo[d] - q[d]).max(q[d] - surf.hi[d]))
+                .fold(0.0f64, f64::max);
+            if !(beyond <= FAR_OUTSIDE * width) {
+                return Err(format!(
+                    "a trimming loop leaves the parameter domain [{}, {}] in {} by {beyond:.3e}, more than the \
+                     domain's width: it is not a boundary of this surface",
+                    surf.lo[d],
+                    surf.hi[d],
+                    ["u", "v"][d]
+                ));
+            }
+        }
         extents.push(extent(&l.pts));
         let pieces = surf.split_into_domain(l.pts);
         if pieces.is_empty() {

@@ -118,6 +118,42 @@ impl TrimmedSurface {
         t
     }
 
+    /// About how many triangles [`TrimmedSurface::tessellate`] makes for `chord`, cheaply (the grid is planned,
+    /// not built): the planned grid's count, at most about [`MAX_TRIANGLES`], times the fraction of the
+    /// parameter domain inside the loops. 0 for a surface that does not validate.
+    ///
+    /// [`MAX_TRIANGLES`]: super::MAX_TRIANGLES
+    pub fn triangle_estimate(&self, chord: f64) -> usize {
+        let s = &self.surface;
+        if s.validate().is_err() || s.check_extremes().is_err() {
+            return 0;
+        }
+        let plan = Plan::new(&Cells::sample(s), chord);
+        let grid = super::grid::triangle_estimate(&plan.nu, &plan.nv);
+        let fraction = if self.untrimmed() {
+            1.0
+        } else {
+            let ([u0, u1], [v0, v1]) = s.domain();
+            let area = |l: &[[f64; 2]]| {
+                let c: Vec<[f64; 2]> = l.iter().map(|p| [p[0].clamp(u0, u1), p[1].clamp(v0, v1)]).collect();
+                super::seam::signed_area(&c).abs()
+            };
+            let outer: f64 = if self.outer.is_empty() {
+                (u1 - u0) * (v1 - v0)
+            } else {
+                self.outer.iter().map(|l| area(l)).sum()
+            };
+            let inner: f64 = self.inner.iter().map(|l| area(l)).sum();
+            ((outer - inner) / ((u1 - u0) * (v1 - v0))).clamp(0.0, 1.0)
+        };
+        let n = grid * fraction;
+        if n.is_finite() {
+            n.min(usize::MAX as f64) as usize
+        } else {
+            0
+        }
+    }
+
     /// The area of the trimmed face: a degree-5 (7-point) quadrature of |S_u x S_v| over the (u, v) triangles
     /// of a tessellation with a chord of 1e-4 of the control points' bounding-box diagonal. Exact up to the
     /// quadrature error of the smooth integrand and of the loops (taken as polylines, followed within 5e-6 of
@@ -143,7 +179,9 @@ impl TrimmedSurface {
             ([b, 1.0 - 2.0 * b, b], wb),
             ([1.0 - 2.0 * b, b, b], wb),
         ];
-        t.triangles
+        // Summed in order (a parallel sum's order, hence its last bits, would depend on the scheduling).
+        let parts: Vec<f64> = t
+            .triangles
             .par_iter()
             .map(|tri| {
                 let [p, q, r] = tri.map(|i| t.uv[i as usize]);
@@ -157,7 +195,8 @@ impl TrimmedSurface {
                 }
                 sum * jac
             })
-            .sum()
+            .collect();
+        parts.iter().sum()
     }
 
     /// Whether the face is its whole surface: no loops, or one outer loop running along the domain's boundary
@@ -195,7 +234,7 @@ impl TrimmedSurface {
     /// The tessellation with every triangle (also those degenerate in space), wound counter-clockwise in (u, v).
     fn tessellate_all(&self, chord: f64) -> Tessellation {
         let s = &self.surface;
-        if s.validate().is_err() {
+        if s.validate().is_err() || s.check_extremes().is_err() {
             return Tessellation {
                 chord,
                 ..Tessellation::default()

@@ -6,6 +6,7 @@ use super::surface::Surf;
 use super::transform::{apply, compose};
 use super::{fail, Maybe, Reader, Res, CURVE_BUDGET, MAX_DEGREE, MAX_NESTING, MAX_REFINE, POINT_BUDGET};
 use crate::geom::DVec3;
+use crate::surface::nurbs::seam::FAR_OUTSIDE;
 use crate::surface::nurbs::UvLoop;
 use glam::DAffine3;
 
@@ -45,10 +46,19 @@ impl Reader<'_> {
         }
         let [u0, u1, v0, v1] = s.domain;
         let mut out = 0.0f64;
+        let mut relative = 0.0f64;
         for q in &mut pts {
             let c = [q[0].clamp(u0, u1), q[1].clamp(v0, v1)];
-            out = out.max((q[0] - c[0]).abs()).max((q[1] - c[1]).abs());
+            let (du, dv) = ((q[0] - c[0]).abs(), (q[1] - c[1]).abs());
+            out = out.max(du).max(dv);
+            relative = relative.max(du / (u1 - u0)).max(dv / (v1 - v0));
             *q = c;
+        }
+        if !(relative <= FAR_OUTSIDE) {
+            return Err(format!(
+                "the boundary {who} leaves the parameter domain [{u0}, {u1}] x [{v0}, {v1}] by up to {out:.3e}, \
+                 more than the domain's size: it is not a boundary of this surface"
+            ));
         }
         if out > 10.0 * tol {
             self.warnings.push(format!(

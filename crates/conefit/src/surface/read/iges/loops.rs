@@ -7,7 +7,7 @@ use super::curve3::Curve3;
 use super::{Maybe, Reader, Res, LOOP_TOLERANCE};
 use crate::geom::DVec3;
 use crate::surface::nurbs::project::Surf;
-use crate::surface::nurbs::seam::{assemble, RawLoop};
+use crate::surface::nurbs::seam::{assemble, RawLoop, FAR_OUTSIDE};
 use crate::surface::nurbs::shapes::NurbsCurve;
 use crate::surface::nurbs::UvLoop;
 use glam::DAffine3;
@@ -159,6 +159,18 @@ impl Reader<'_> {
         }
         if out.len() < 3 {
             return Ok(Err(format!("the loop is degenerate ({} distinct points)", out.len())));
+        }
+        for d in 0..2 {
+            let (lo, hi) = (surf.lo[d], surf.hi[d]);
+            if out
+                .iter()
+                .any(|q| !(q[d] >= lo - FAR_OUTSIDE * (hi - lo) && q[d] <= hi + FAR_OUTSIDE * (hi - lo)))
+            {
+                return Ok(Err(format!(
+                    "the loop leaves the parameter domain [{lo}, {hi}] in {} by more than the domain's width",
+                    ["u", "v"][d]
+                )));
+            }
         }
         for q in &mut out {
             for d in 0..2 {

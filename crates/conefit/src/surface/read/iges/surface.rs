@@ -140,7 +140,7 @@ impl Reader<'_> {
             weights,
         };
         // The checks above cover it; this guards against a stricter definition of a valid surface.
-        if let Err(why) = surface.validate() {
+        if let Err(why) = surface.validate().and_then(|()| surface.check_extremes()) {
             return Ok(Err(format!("the surface {who} is not usable: {why}")));
         }
         self.ctrl_left -= c;

@@ -389,6 +389,13 @@ impl Model {
             if let Err(why) = surface.validate() {
                 return Err(fail_at(inst.line, format!("#{id} ({kind}): {why}")));
             }
+            // Valid but absurd (a weight ratio of 1e12): listed without geometry, with a warning.
+            if let Err(why) = surface.check_extremes() {
+                return Ok(SurfaceOut::Unsupported(
+                    kind.clone(),
+                    format!("{why} (line {})", inst.line),
+                ));
+            }
         }
         Ok(out)
     }
