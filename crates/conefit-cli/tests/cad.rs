@@ -237,7 +237,7 @@ fn malformed_cad_files_name_the_file_and_line() {
         stderr(&o)
     );
     // Chords that are not a fraction of the model.
-    for chord in ["0", "-1e-4", "0.5", "nan", "x"] {
+    for chord in ["0", "-1e-4", "0.5", "nan", "x", "1e-9"] {
         let o = conefit(&["info", i, &format!("--chord={chord}")]);
         assert_eq!(o.status.code(), Some(2), "--chord {chord}: {}", stderr(&o));
         assert!(stderr(&o).contains("--chord"), "--chord {chord}: {}", stderr(&o));
@@ -278,4 +278,48 @@ fn fit_runs_on_the_propeller_face() {
     for name in ["report.html", "scene.glb", "surface-error.ply"] {
         assert!(out.join(name).exists(), "{name}");
     }
+}
+
+/// The CAD failures of the fuzzing, end to end: a trimming coordinate of 1e14 in the propeller (it took 50 s and
+/// 570 MB as a trimmed face clamped into the domain) is refused with a warning naming the boundary, and the face
+/// is used untrimmed, as fast as the file itself; a chord whose tessellation of the impeller cannot fit in the
+/// memory available (it aborted after 8 minutes on a failed allocation) is an error at once, with exit code 1.
+#[test]
+fn absurd_trims_and_chords_fail_cleanly_and_quickly() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(data("bladex_propeller_blade_upper.iges")).unwrap();
+    // The fourth side of the parameter-space boundary, the line (0, 1) - (0, 0), starts at u = 1e14.
+    let edited: Vec<String> = text
+        .lines()
+        .map(|l| {
+            if l.len() >= 80 && &l[72..80] == "P0005451" {
+                assert!(l.starts_with("110,0.,1.,0.,0.,0.,0.;"), "{l}");
+                format!("{:<64}{}", "110,1E14,1.,0.,0.,0.,0.;", &l[64..])
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    let far = dir.path().join("far.iges");
+    std::fs::write(&far, edited.join("\n") + "\n").unwrap();
+    let t = std::time::Instant::now();
+    let j = info_json(&[far.to_str().unwrap()]);
+    let seconds = t.elapsed().as_secs_f64();
+    let warnings = j["warnings"].to_string();
+    assert!(warnings.contains("not a boundary of this surface"), "{warnings}");
+    let original = info_json(&[data("bladex_propeller_blade_upper.iges").to_str().unwrap()]);
+    assert_eq!(j["triangles"], original["triangles"], "used untrimmed");
+    assert!(seconds < 20.0, "{seconds} s");
+
+    let impeller = data("turbo3d_kj66_impeller.step");
+    let t = std::time::Instant::now();
+    let o = conefit_env(
+        &["info", impeller.to_str().unwrap(), "--chord", "1e-7"],
+        "CONEFIT_MEMORY_LIMIT",
+        "2G",
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("not enough memory: the tessellation of the 48 faces"), "{e}");
+    assert!(t.elapsed().as_secs_f64() < 10.0, "refused before tessellating");
 }

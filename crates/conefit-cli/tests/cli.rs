@@ -403,3 +403,144 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
         strip_all(report)
     );
 }
+
+/// Numbers the part cannot mean are refused before any work, with exit code 2 naming the argument, the value and
+/// the range allowed, and nothing is written: a tool of width 1e300 (it made the search tree index out of bounds)
+/// or of length 1e-300 (it wrote 100 patches of a tool of no length), radii, shanks and holders far off the part,
+/// tolerances finer than f64 resolves on the part or larger than the part, chords below 1e-7.
+#[test]
+fn absurd_numbers_are_refused_with_their_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let blade = data("nasa_pyturbo_blade.stl");
+    let b = blade.to_str().unwrap();
+    let out = dir.path().join("out");
+    let o_ = out.to_str().unwrap();
+    let tool = ["--length", "0.2", "--slope", "0.1", "--width", "0.02", "--normalized"];
+    for (args, flag) in [
+        (
+            &["--length", "0.2", "--slope", "0.1", "--width", "1e300"][..],
+            "--width",
+        ),
+        (
+            &["--length", "1e-300", "--slope", "0.1", "--width", "0.02"][..],
+            "--length",
+        ),
+        (&["--length", "0.2", "--radii", "1e-20,1e-19"][..], "--radii"),
+        (&["--length", "1e9", "--radii", "1,2"][..], "--length"),
+        (
+            &["--normalized", "--length", "0.2", "--slope", "0.1", "--width", "2e6"][..],
+            "--width",
+        ),
+        (&tool[..], "--tolerance"),
+        (&tool[..], "--shank"),
+        (&tool[..], "--holder"),
+    ] {
+        let mut a = vec!["fit", b, "-o", o_];
+        a.extend_from_slice(args);
+        match flag {
+            "--tolerance" => a.extend(["--tolerance", "1e-300"]),
+            "--shank" => a.extend(["--shank", "0.05,1e9"]),
+            "--holder" => a.extend(["--holder", "1e-12,0.1"]),
+            _ => {}
+        }
+        let o = conefit(&a);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {e}");
+        assert!(
+            e.contains(flag) && e.contains("out of range") && e.contains("times the part's size"),
+            "{a:?}: {e}"
+        );
+        assert!(!out.exists(), "{a:?} wrote {o_}");
+    }
+    // A tolerance larger than the part, and not a number.
+    for t in ["2", "nan", "-1"] {
+        let o = conefit(&[&["fit", b, "-o", o_, "--tolerance", t][..], &tool].concat());
+        assert_eq!(o.status.code(), Some(2), "--tolerance {t}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--tolerance"), "{}", stderr(&o));
+    }
+    // The values are printed as given: in the model's units, or normalised.
+    let o = conefit(&[
+        "lines", b, "-o", o_, "--length", "1e300", "--slope", "0", "--width", "0.02",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--length: the tool length L = 1e300 is out of range"),
+        "{}",
+        stderr(&o)
+    );
+    // Impossible before it is absurd: the message is still short.
+    let o = conefit(&[
+        "lines", b, "-o", o_, "--length", "1e300", "--slope", "0.1", "--width", "0.02",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("apex") && stderr(&o).len() < 300, "{}", stderr(&o));
+    let o = conefit(&["info", b, "--chord", "1e-9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--chord") && stderr(&o).contains("between 1e-7 and 0.1"),
+        "{}",
+        stderr(&o)
+    );
+    let mesh = dir.path().join("e.stl");
+    let o = conefit(&["synth", "--length", "1e-300", "-o", mesh.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!mesh.exists());
+}
+
+/// A mesh whose size needs more memory than there is ends with exit code 1 and a message that says how much,
+/// before anything is built (an 18-million-triangle STL aborted in welding when memory ran out): a binary STL
+/// header claiming 18 million triangles over a short file, and a genuine 400,000-triangle file with the memory
+/// limited by CONEFIT_MEMORY_LIMIT (to the file's size: it cannot be read; to 100 MB: it cannot be prepared).
+#[test]
+fn meshes_larger_than_the_memory_are_clean_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let claims = dir.path().join("claims.stl");
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&18_000_000u32.to_le_bytes());
+    b.extend_from_slice(&[0u8; 50 * 10]);
+    std::fs::write(&claims, &b).unwrap();
+    let o = conefit(&["info", claims.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("claims 18000000 triangles"), "{}", stderr(&o));
+
+    let big = dir.path().join("big.stl");
+    let n = 400_000u32;
+    let mut b = Vec::with_capacity(84 + 50 * n as usize);
+    b.extend_from_slice(&[0u8; 80]);
+    b.extend_from_slice(&n.to_le_bytes());
+    for k in 0..n {
+        let (i, j) = ((k / 2 % 400) as f32, (k / 800) as f32);
+        let tri = if k % 2 == 0 {
+            [[i, j, 0.0], [i + 1.0, j, 0.0], [i, j + 1.0, 0.0]]
+        } else {
+            [[i + 1.0, j, 0.0], [i + 1.0, j + 1.0, 0.0], [i, j + 1.0, 0.0]]
+        };
+        b.extend_from_slice(&[0u8; 12]);
+        for v in tri {
+            for c in v {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0, 0]);
+    }
+    std::fs::write(&big, &b).unwrap();
+    let p = big.to_str().unwrap();
+    let t = std::time::Instant::now();
+    let o = conefit_env(&["info", p], "CONEFIT_MEMORY_LIMIT", "100M");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("not enough memory: preparing the 400000 triangles") && e.contains("CONEFIT_MEMORY_LIMIT"),
+        "{e}"
+    );
+    let o = conefit_env(&["info", p], "CONEFIT_MEMORY_LIMIT", "10M");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not enough memory: reading the file"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(t.elapsed().as_secs_f64() < 10.0, "refused up front");
+    // With the memory the machine has, it is a surface.
+    ok(&conefit(&["info", p]));
+}

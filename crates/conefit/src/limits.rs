@@ -94,7 +94,7 @@ pub struct RangeError {
 }
 
 /// A number for a message, to four significant digits: as a decimal between 1e-4 and 1e6, else in exponent form.
-fn number(x: f64) -> String {
+pub fn number(x: f64) -> String {
     let trim = |m: &str| {
         if m.contains('.') {
             m.trim_end_matches('0').trim_end_matches('.').to_string()

@@ -21,15 +21,16 @@ pub struct Cone {
 /// Why a cone is impossible.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ToolError {
-    #[error("the tool length must be a positive number (got {0})")]
+    #[error("the tool length must be a positive number (got {})", n(*.0))]
     Length(f64),
-    #[error("the slope c must lie in [0, 1) (got {0}); it is the sine of the cone's half angle")]
+    #[error("the slope c must lie in [0, 1) (got {}); it is the sine of the cone's half angle", n(*.0))]
     Slope(f64),
-    #[error("the width w must be a positive number (got {0})")]
+    #[error("the width w must be a positive number (got {})", n(*.0))]
     Width(f64),
     #[error(
-        "the cone would pass its apex: w - c L / 2 = {thin_end} <= 0 (w = {width}, c = {slope}, L = {length}); \
-         widen the tool, shorten it or lower the slope"
+        "the cone would pass its apex: w - c L / 2 = {} <= 0 (w = {}, c = {}, L = {}); \
+         widen the tool, shorten it or lower the slope",
+        n(*thin_end), n(*width), n(*slope), n(*length)
     )]
     PastApex {
         width: f64,
@@ -37,10 +38,24 @@ pub enum ToolError {
         length: f64,
         thin_end: f64,
     },
-    #[error("a shank or holder needs a positive diameter and length (got diameter {diameter}, length {length})")]
+    #[error(
+        "a shank or holder needs a positive diameter and length (got diameter {}, length {})",
+        n(*diameter),
+        n(*length)
+    )]
     Cylinder { diameter: f64, length: f64 },
-    #[error("the radii must be finite and non-negative with r1 < r2 for a cone or r1 = r2 for a cylinder (got r1 = {r1}, r2 = {r2})")]
+    #[error(
+        "the radii must be finite and non-negative with r1 < r2 for a cone or r1 = r2 for a cylinder (got r1 = {}, \
+         r2 = {})",
+        n(*r1),
+        n(*r2)
+    )]
     Radii { r1: f64, r2: f64 },
+}
+
+/// A number for the messages (four significant digits).
+fn n(x: f64) -> String {
+    crate::limits::number(x)
 }
 
 impl Cone {

@@ -7,8 +7,8 @@
 
 use conefit::geom::DVec3;
 use conefit::surface::nurbs::{
-    nurbs_curve_point, sample_curve, sample_curve_range, validate_curve, NurbsSurface, Tessellation, TrimmedSurface,
-    MAX_TRIANGLES,
+    nurbs_curve_point, sample_curve, sample_curve_range, triangle_cap, validate_curve, NurbsSurface, Tessellation,
+    TrimmedSurface, MAX_TRIANGLES,
 };
 use conefit::synth::SplitMix64;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -1119,14 +1119,21 @@ fn self_intersecting_and_degenerate_loops_do_not_break_the_tessellation() {
 fn the_size_cap_coarsens_and_reports_the_chord() {
     let face = untrimmed(sphere(1.0, 4, false));
     let t = face.tessellate(1e-9);
-    eprintln!("capped: {} triangles, chord {:.2e}", t.triangles.len(), t.chord);
-    assert!(t.triangles.len() <= MAX_TRIANGLES && t.triangles.len() > MAX_TRIANGLES / 2);
+    let cap = triangle_cap(&face.surface);
+    eprintln!(
+        "capped: {} triangles (cap {cap}), chord {:.2e}",
+        t.triangles.len(),
+        t.chord
+    );
+    assert!(cap < MAX_TRIANGLES, "a small face has a small cap");
+    assert!(t.triangles.len() <= cap && t.triangles.len() > cap / 2);
     assert!(t.chord > 1e-9 && t.chord < 1e-4);
     // Non-positive and NaN chords: the finest mesh allowed.
     for chord in [0.0, -1.0, f64::NAN] {
-        let t = untrimmed(cylinder(1.0, 1.0, 1)).tessellate(chord);
+        let c = untrimmed(cylinder(1.0, 1.0, 1));
+        let t = c.tessellate(chord);
         assert!(
-            t.triangles.len() <= MAX_TRIANGLES && t.chord.is_finite() && t.chord >= 0.0,
+            t.triangles.len() <= triangle_cap(&c.surface) && t.chord.is_finite() && t.chord >= 0.0,
             "{}",
             t.chord
         );

@@ -12,6 +12,15 @@ pub fn conefit(args: &[&str]) -> Output {
         .expect("the conefit binary runs")
 }
 
+/// Runs the `conefit` binary with one environment variable set.
+pub fn conefit_env(args: &[&str], var: &str, value: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_conefit"))
+        .args(args)
+        .env(var, value)
+        .output()
+        .expect("the conefit binary runs")
+}
+
 /// A real surface from ../shared/data beside the project.
 pub fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -45,7 +45,7 @@ pub struct TessellatedModel {
     pub positions: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
     pub parts: ExactParts,
-    /// The faces whose tessellation reached the size cap ([`super::nurbs::MAX_TRIANGLES`]) and the chord they
+    /// The faces whose tessellation reached their size cap ([`super::nurbs::triangle_cap`]) and the chord they
     /// got instead of the one asked for.
     pub warnings: Vec<String>,
 }
@@ -57,8 +57,8 @@ pub struct ExactParts {
 }
 
 /// Tessellates the chosen faces (default: every free-form B-spline face) with the chord error `chord_rel` times the
-/// longest side of their control points' bounding box. A face that would need more than
-/// [`super::nurbs::MAX_TRIANGLES`] is tessellated coarser (a warning names it and its chord); all faces together
+/// longest side of their control points' bounding box. A face that would need more than its cap
+/// ([`super::nurbs::triangle_cap`]) is tessellated coarser (a warning names it and its chord); all faces together
 /// may have no more triangles than the memory available holds once the surface is built from them
 /// ([`crate::memory::BYTES_PER_TRIANGLE`] each; beyond: an error, and the remaining faces are not tessellated).
 pub fn tessellate_model(

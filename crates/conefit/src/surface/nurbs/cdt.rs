@@ -4,7 +4,7 @@
 
 use super::grid::{interval_of, overlapped, Cells, Grid, Plan};
 use super::loops::{cut_edge, simplify_loop, Piece};
-use super::{Tessellation, TrimmedSurface, MAX_TRIANGLES};
+use super::{Tessellation, TrimmedSurface};
 use crate::geom::DVec3;
 use rayon::prelude::*;
 use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
@@ -22,10 +22,10 @@ const REACH: f64 = 2.0;
 /// A segment longer than this many times the number of grid cells it crosses is measured by that number
 /// (it crosses a sliver cell).
 const SLIVER: f64 = 4.0;
-/// The most loop pieces of one face (the loops' points after simplification, their cuts at knot lines and to
-/// the grid, their grading): beyond, loops are simplified further and pieces no longer cut, so that the
-/// constraints, the cells they register in and the triangulation stay within the size cap.
-const MAX_PIECES: usize = MAX_TRIANGLES / 8;
+/// The most loop pieces of one face, as a fraction of its size cap (the loops' points after simplification,
+/// their cuts at knot lines and to the grid, their grading): beyond, loops are simplified further and pieces no
+/// longer cut, so that the constraints, the cells they register in and the triangulation stay within the cap.
+const PIECES_OF_CAP: usize = 8;
 
 /// Distance from p to the segment [a, b] in the plane.
 fn segment_distance_2d(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -110,9 +110,10 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
         }
     }
     // Loops of more points than the pieces may be: simplified at four times the tolerance, again and again.
+    let max_pieces = cells.cap / PIECES_OF_CAP;
     let mut tol = 0.05 * chord;
     for _ in 0..40 {
-        if loops.iter().map(Vec::len).sum::<usize>() <= MAX_PIECES || !(tol > 0.0) {
+        if loops.iter().map(Vec::len).sum::<usize>() <= max_pieces || !(tol > 0.0) {
             break;
         }
         tol *= 4.0;
@@ -122,7 +123,7 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
             .filter(|l| l.len() >= 3)
             .collect();
     }
-    let mut piece_budget = MAX_PIECES;
+    let mut piece_budget = max_pieces;
     let hu: Vec<f64> = (0..plan.nu.len())
         .map(|i| (cells.bu[i + 1] - cells.bu[i]) / plan.nu[i] as f64)
         .collect();
@@ -307,7 +308,7 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
     // of the loops: its corners are added when inside. Otherwise its squares are subdivided while a piece finer
     // than the square lies within REACH squares of it; corners within NEAR of a square's size from a piece are
     // left out (those of squares crossed by a loop may lie outside: they are harmless).
-    let mut budget = MAX_TRIANGLES / 2;
+    let mut budget = cells.cap / 2;
     for a in 0..ncu {
         for b in 0..ncv {
             let list: Vec<u32> = pieces_in(a * ncv + b).collect();
@@ -377,7 +378,7 @@ pub(super) fn trimmed(face: &TrimmedSurface, cells: &Cells, plan: &Plan, grid: &
         let new: Vec<DVec3> = uv[positions.len()..].par_iter().map(|p| s.eval(p[0], p[1])).collect();
         positions.extend(new);
         inside = classify(&cdt, face);
-        if round == REFINE_ROUNDS || inside.len() > MAX_TRIANGLES {
+        if round == REFINE_ROUNDS || inside.len() > cells.cap {
             break;
         }
         round += 1;

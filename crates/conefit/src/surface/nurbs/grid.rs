@@ -2,7 +2,7 @@
 //! grid divisions per knot span for a chord (`Plan`, with the size cap and the a posteriori check of the grid)
 //! and the grid itself (`Grid`), which is the mesh of an untrimmed face.
 
-use super::{NurbsSurface, Tessellation, MAX_TRIANGLES};
+use super::{triangle_cap, NurbsSurface, Tessellation};
 use crate::geom::DVec3;
 use rayon::prelude::*;
 
@@ -20,6 +20,8 @@ pub(super) struct Cells {
     mvv: Vec<f64>,
     pub(super) tu: Vec<f64>,
     pub(super) tv: Vec<f64>,
+    /// The most triangles of the face ([`triangle_cap`]).
+    pub(super) cap: usize,
 }
 
 /// Margin on the sampled second-derivative maxima.
@@ -98,6 +100,7 @@ impl Cells {
             bv,
             spu,
             spv,
+            cap: triangle_cap(s),
         }
     }
 
@@ -214,14 +217,15 @@ impl Plan {
                 }
             }
         }
-        if triangle_estimate(&nu, &nv) > MAX_TRIANGLES as f64 {
+        let cap = cells.cap as f64;
+        if triangle_estimate(&nu, &nv) > cap {
             (nu, nv) = chord_only;
         }
         let est = triangle_estimate(&nu, &nv);
         let mut capped = false;
-        if est > MAX_TRIANGLES as f64 {
+        if est > cap {
             capped = true;
-            let f = (est / MAX_TRIANGLES as f64).sqrt();
+            let f = (est / cap).sqrt();
             for n in nu.iter_mut().chain(nv.iter_mut()) {
                 *n = ((*n as f64 / f).floor() as usize).max(1);
             }
@@ -331,7 +335,7 @@ impl Plan {
                 .collect()
         };
         let (nu, nv) = (double(&self.nu, &ru), double(&self.nv, &rv));
-        if triangle_estimate(&nu, &nv) > MAX_TRIANGLES as f64 || (nu == self.nu && nv == self.nv) {
+        if triangle_estimate(&nu, &nv) > cells.cap as f64 || (nu == self.nu && nv == self.nv) {
             return false;
         }
         self.nu = nu;

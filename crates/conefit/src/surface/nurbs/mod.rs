@@ -71,9 +71,27 @@ pub const MAX_WEIGHT_RATIO: f64 = 1e6;
 /// The largest control-point coordinate accepted ([`NurbsSurface::check_extremes`]).
 pub const MAX_COORDINATE: f64 = 1e100;
 
-/// The most triangles [`TrimmedSurface::tessellate`] makes (about; the refinement stops once past it). A face
-/// whose chord would need more is tessellated coarser, uniformly, and [`Tessellation::chord`] says how coarse.
+/// The most triangles [`TrimmedSurface::tessellate`] makes of any face (about; the refinement stops once past
+/// it). A face whose chord would need more than its cap ([`triangle_cap`]) is tessellated coarser, uniformly, and
+/// [`Tessellation::chord`] says how coarse.
 pub const MAX_TRIANGLES: usize = 2_000_000;
+
+/// Every face may have this many triangles, and [`TRIANGLES_PER_CONTROL_POINT`] more for each of its control
+/// points, up to [`MAX_TRIANGLES`]: the work of a tessellation is bounded by the size of its input (a 16-point
+/// patch of a 2 KB file whose weights pull it into a corner cannot take two million triangles).
+pub const BASE_TRIANGLES: usize = 500_000;
+/// See [`BASE_TRIANGLES`].
+pub const TRIANGLES_PER_CONTROL_POINT: usize = 1_000;
+
+/// The size cap of the tessellation of a face on `s`: [`BASE_TRIANGLES`] plus [`TRIANGLES_PER_CONTROL_POINT`]
+/// per control point, at most [`MAX_TRIANGLES`].
+pub fn triangle_cap(s: &NurbsSurface) -> usize {
+    s.ctrl
+        .len()
+        .saturating_mul(TRIANGLES_PER_CONTROL_POINT)
+        .saturating_add(BASE_TRIANGLES)
+        .min(MAX_TRIANGLES)
+}
 
 /// Basis arrays on the stack: degrees below 8 use the small ones.
 const SMALL: usize = 8;
@@ -141,6 +159,6 @@ pub struct Tessellation {
     /// Vertex indices; the normal (b - a) x (c - a) points to the face normal's side.
     pub triangles: Vec<[u32; 3]>,
     /// The chord error the mesh is built for: the one requested, or the larger one the size cap
-    /// ([`MAX_TRIANGLES`]) allowed.
+    /// ([`triangle_cap`]) allowed.
     pub chord: f64,
 }

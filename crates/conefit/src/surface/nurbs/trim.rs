@@ -78,11 +78,16 @@ impl TrimmedSurface {
     /// (at poles: two corners at the same point; or smaller than 1e-12 of the face) are dropped; vertices are
     /// not shared across seams or poles (weld the mesh for topology).
     ///
-    /// Beyond about [`MAX_TRIANGLES`] the grid is coarsened uniformly and [`Tessellation::chord`] reports the
-    /// bound reached (at least one grid cell per knot cell is kept); a non-positive or NaN chord asks for the
-    /// finest mesh the cap allows. An empty trimmed region gives an empty mesh.
+    /// Beyond about the face's cap ([`triangle_cap`]: 500,000 triangles and 1,000 per control point, at most
+    /// [`MAX_TRIANGLES`]) the grid is coarsened uniformly and [`Tessellation::chord`] reports the bound reached
+    /// (at least one grid cell per knot cell is kept); a non-positive or NaN chord asks for the finest mesh the
+    /// cap allows. An empty trimmed region gives an empty mesh, and so does a surface that fails
+    /// [`NurbsSurface::validate`] or [`NurbsSurface::check_extremes`].
     ///
     /// [`MAX_TRIANGLES`]: super::MAX_TRIANGLES
+    /// [`triangle_cap`]: super::triangle_cap
+    /// [`NurbsSurface::validate`]: super::NurbsSurface::validate
+    /// [`NurbsSurface::check_extremes`]: super::NurbsSurface::check_extremes
     pub fn tessellate(&self, chord: f64) -> Tessellation {
         let mut t = self.tessellate_all(chord);
         let reversed = self.reversed;
@@ -119,10 +124,10 @@ impl TrimmedSurface {
     }
 
     /// About how many triangles [`TrimmedSurface::tessellate`] makes for `chord`, cheaply (the grid is planned,
-    /// not built): the planned grid's count, at most about [`MAX_TRIANGLES`], times the fraction of the
-    /// parameter domain inside the loops. 0 for a surface that does not validate.
+    /// not built): the planned grid's count, at most about the face's cap ([`triangle_cap`]), times the
+    /// fraction of the parameter domain inside the loops. 0 for a surface that does not validate.
     ///
-    /// [`MAX_TRIANGLES`]: super::MAX_TRIANGLES
+    /// [`triangle_cap`]: super::triangle_cap
     pub fn triangle_estimate(&self, chord: f64) -> usize {
         let s = &self.surface;
         if s.validate().is_err() || s.check_extremes().is_err() {
