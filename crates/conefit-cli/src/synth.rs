@@ -48,6 +48,13 @@ pub fn run(a: Args) -> Result<(), Failure> {
         };
         return Err(Failure::usage(format!("{flag}: {e}")));
     }
+    // The mesh, its welding and its file: about 128 bytes a triangle, refused up front when there is not that.
+    let (nt, nz) = a.resolution;
+    let triangles = 2 * (nt.saturating_sub(1) as u64).saturating_mul(nz.saturating_sub(1) as u64);
+    conefit::memory::check(triangles.saturating_mul(128), || {
+        format!("an envelope of {triangles} triangles")
+    })
+    .map_err(Failure::io)?;
     let spec = EnvelopeSpec {
         cone,
         motion,
