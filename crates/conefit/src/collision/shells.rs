@@ -167,7 +167,7 @@ impl Shells {
 fn member_of_triangle(surface: &Surface, t: usize) -> usize {
     match &surface.exact {
         Some(ex) => {
-            let f = ex.vertex_param[surface.mesh.triangles[t][0] as usize].0 as usize;
+            let f = ex.triangle_face[t] as usize;
             ex.faces[f].0
         }
         None => surface.topology.face_component[t] as usize,

@@ -13,14 +13,19 @@ use rayon::prelude::*;
 /// guess of each footpoint; the footpoints themselves are exact.
 pub const CHORD: f64 = 5e-5;
 
-/// The exact faces behind a tessellated surface and, for every mesh vertex, where it lies on them (model
-/// units).
+/// The exact faces behind a tessellated surface, the face of every triangle and, for every mesh vertex, where
+/// it lies on them (model units). A vertex on a sewn seam lies on two faces or more ([`super::sew`]), a vertex
+/// on a closed face's own seam at two parameters of one face: it has one (face, (u, v)) for each.
 #[derive(Clone, Debug)]
 pub struct ExactGeometry {
     /// The faces used, with the index each has in the model (its --faces index).
     pub faces: Vec<(usize, TrimmedSurface)>,
-    /// For every mesh vertex (after welding): the face (index into `faces`) and its (u, v).
-    pub vertex_param: Vec<(u32, [f64; 2])>,
+    /// For every mesh triangle: the face (index into `faces`) it is a piece of.
+    pub triangle_face: Vec<u32>,
+    /// Where vertex v lies: `params[param_start[v]..param_start[v + 1]]`, (face, (u, v)) in the order the
+    /// faces were tessellated.
+    pub param_start: Vec<u32>,
+    pub params: Vec<(u32, [f64; 2])>,
 }
 
 /// Why the faces of a model cannot become a surface.
@@ -37,11 +42,14 @@ pub enum FaceError {
 }
 
 /// The tessellation of a model's faces: a soup of positions (model units) and triangles, with the face and
-/// (u, v) of every position.
+/// (u, v) of every position. Every triangle's corners lie on one face.
 pub struct TessellatedModel {
     pub positions: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
     pub parts: ExactParts,
+    /// The largest chord error of the faces' tessellations (model units): the one asked for, or more where a
+    /// face needed more triangles than the cap allows.
+    pub chord: f64,
 }
 
 /// The faces used and, per input position, the face (index into `faces`) and (u, v) it lies at.
@@ -88,6 +96,7 @@ pub fn tessellate_model(
     let chord = chord_rel * (hi - lo).max_element().max(1e-300);
     let meshes: Vec<_> = faces.par_iter().map(|(_, f)| f.tessellate(chord)).collect();
     let (mut positions, mut triangles, mut params) = (Vec::new(), Vec::new(), Vec::new());
+    let reached = meshes.iter().map(|m| m.chord).fold(chord, f64::max);
     for (k, m) in meshes.into_iter().enumerate() {
         if m.triangles.is_empty() {
             return Err(FaceError::Empty { index: faces[k].0 });
@@ -101,32 +110,102 @@ pub fn tessellate_model(
         positions,
         triangles,
         parts: ExactParts { params, faces },
+        chord: reached,
     })
 }
 
 impl ExactGeometry {
-    /// The exact footpoint of `x` (model units) near the mesh footpoint with barycentric weights `bary` in the
-    /// triangle whose vertices are `corners`: Newton on the face from the interpolated (u, v). None when the
-    /// corners lie on different faces, or Newton ends outside the trimmed face (then the mesh footpoint,
-    /// which lies on the face's boundary, stands).
-    pub fn refine(&self, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<LocalGeometry> {
-        let p = corners.map(|v| self.vertex_param[v as usize]);
-        if p[0].0 != p[1].0 || p[0].0 != p[2].0 {
+    /// The exact geometry behind a cleaned mesh of `nv` vertices made from the tessellated `parts` with the
+    /// input `triangles` (`map`: where cleaning took its positions and triangles): every vertex collects the
+    /// distinct (face, (u, v)) of the positions welded into it.
+    pub fn new(parts: ExactParts, triangles: &[[u32; 3]], nv: usize, map: &super::mesh::CleanMap) -> Self {
+        let ExactParts { params, faces } = parts;
+        let mut order: Vec<(u32, u32)> = map
+            .vertex_of_input
+            .iter()
+            .enumerate()
+            .filter(|(_, &v)| v != u32::MAX)
+            .map(|(i, &v)| (v, i as u32))
+            .collect();
+        order.sort_unstable();
+        let mut param_start = Vec::with_capacity(nv + 1);
+        let mut out: Vec<(u32, [f64; 2])> = Vec::with_capacity(order.len());
+        let mut next = 0;
+        for v in 0..nv as u32 {
+            param_start.push(out.len() as u32);
+            let first = out.len();
+            while next < order.len() && order[next].0 == v {
+                let p = params[order[next].1 as usize];
+                if !out[first..].contains(&p) {
+                    out.push(p);
+                }
+                next += 1;
+            }
+        }
+        param_start.push(out.len() as u32);
+        // Every corner of an input triangle lies on its face: the first corner's says which.
+        let triangle_face = map
+            .triangle_of_input
+            .iter()
+            .map(|&t| params[triangles[t as usize][0] as usize].0)
+            .collect();
+        ExactGeometry {
+            faces,
+            triangle_face,
+            param_start,
+            params: out,
+        }
+    }
+
+    /// Where vertex `v` lies: (face, (u, v)) on each face it is on.
+    pub fn params_of(&self, v: u32) -> &[(u32, [f64; 2])] {
+        let v = v as usize;
+        match (self.param_start.get(v), self.param_start.get(v + 1)) {
+            (Some(&a), Some(&b)) => &self.params[a as usize..b as usize],
+            _ => &[],
+        }
+    }
+
+    /// The (u, v) of vertex `v` on `face`: of several (a closed face's own seam), the one nearest `near`.
+    fn uv_on(&self, v: u32, face: u32, near: Option<[f64; 2]>) -> Option<[f64; 2]> {
+        let mut on = self.params_of(v).iter().filter(|p| p.0 == face).map(|p| p.1);
+        let first = on.next()?;
+        let Some(n) = near else { return Some(first) };
+        let d = |uv: [f64; 2]| (uv[0] - n[0]).abs() + (uv[1] - n[1]).abs();
+        Some(on.fold(first, |best, uv| if d(uv) < d(best) { uv } else { best }))
+    }
+
+    /// The exact footpoint of `x` (model units) near the mesh footpoint with barycentric weights `bary` in
+    /// `triangle`, whose vertices are `corners`: Newton on the triangle's face from the (u, v) interpolated
+    /// between its corners' (u, v) on that face (on a seam, each corner's on this face). None when Newton
+    /// ends outside the trimmed face (then the mesh footpoint, which lies on the face's boundary, stands).
+    pub fn refine(&self, triangle: u32, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<LocalGeometry> {
+        let face = *self.triangle_face.get(triangle as usize)?;
+        // A corner with one (u, v) on the face anchors the others (a closed face's seam has two).
+        let single = corners.iter().find_map(|&v| {
+            let mut on = self.params_of(v).iter().filter(|p| p.0 == face);
+            match (on.next(), on.next()) {
+                (Some(p), None) => Some(p.1),
+                _ => None,
+            }
+        });
+        let mut uvs = [[0.0; 2]; 3];
+        for (k, &v) in corners.iter().enumerate() {
+            uvs[k] = self.uv_on(v, face, single)?;
+        }
+        let (_, f) = &self.faces[face as usize];
+        let uv = [0, 1].map(|k| bary[0] * uvs[0][k] + bary[1] * uvs[1][k] + bary[2] * uvs[2][k]);
+        let c = f.surface.closest_point(x, uv);
+        if !c.point.is_finite() || !f.contains(c.uv) {
             return None;
         }
-        let (_, face) = &self.faces[p[0].0 as usize];
-        let uv = [0, 1].map(|k| bary[0] * p[0].1[k] + bary[1] * p[1].1[k] + bary[2] * p[2].1[k]);
-        let c = face.surface.closest_point(x, uv);
-        if !c.point.is_finite() || !face.contains(c.uv) {
-            return None;
-        }
-        let g = face.surface.geometry_at(c.uv[0], c.uv[1], face.reversed)?;
+        let g = f.surface.geometry_at(c.uv[0], c.uv[1], f.reversed)?;
         Some(LocalGeometry { point: c.point, ..g })
     }
 
-    /// The exact normal and curvature at vertex `v` (model units).
+    /// The exact normal and curvature at vertex `v` (model units), on the first face it lies on.
     pub fn at_vertex(&self, v: u32) -> Option<LocalGeometry> {
-        let (f, uv) = self.vertex_param[v as usize];
+        let &(f, uv) = self.params_of(v).first()?;
         let (_, face) = &self.faces[f as usize];
         face.surface.geometry_at(uv[0], uv[1], face.reversed)
     }

@@ -29,6 +29,8 @@ pub struct SurfaceInfo {
     /// Normals were reversed on request (`--flip`).
     pub flipped: bool,
     pub cleaning: CleanReport,
+    /// For a CAD model: how its faces were sewn into one mesh and oriented.
+    pub sewing: Option<super::sew::SewReport>,
     pub warnings: Vec<String>,
     /// For a CAD model: every face of the file, and which of them the surface is made of.
     pub faces: Vec<FaceInfo>,
@@ -102,6 +104,7 @@ impl SurfaceInfo {
             k2_percentiles: [pct(&k2, 0.01), pct(&k2, 0.99)],
             flipped: s.source.flipped,
             cleaning: s.source.clean.clone(),
+            sewing: s.source.sewing.clone(),
             warnings: s.source.warnings.clone(),
             faces: faces(s),
         }

@@ -54,13 +54,26 @@ pub fn clean(positions: &[DVec3], triangles: &[[u32; 3]], weld_rel: f64) -> Resu
     clean_with_map(positions, triangles, weld_rel).map(|(m, r, _)| (m, r))
 }
 
-/// [`clean`], also returning for every input position the vertex it became (u32::MAX for a position no kept
-/// triangle uses), so that data attached to the input positions can follow.
+/// Where the input went in [`clean_with_map`].
+#[derive(Clone, Debug, Default)]
+pub struct CleanMap {
+    /// For every input position, the vertex it became (u32::MAX for a position no kept triangle uses).
+    pub vertex_of_input: Vec<u32>,
+    /// For every triangle of the mesh, the input triangle it is.
+    pub triangle_of_input: Vec<u32>,
+    /// For every triangle of the mesh, whether its winding is the reverse of the input's.
+    pub reversed: Vec<bool>,
+    /// For every triangle of the mesh, whether it lies in a component without a consistent orientation.
+    pub non_orientable: Vec<bool>,
+}
+
+/// [`clean`], also returning where the input positions and triangles went, so that data attached to them can
+/// follow.
 pub fn clean_with_map(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
     weld_rel: f64,
-) -> Result<(Mesh, CleanReport, Vec<u32>), CleanError> {
+) -> Result<(Mesh, CleanReport, CleanMap), CleanError> {
     if positions.len() >= u32::MAX as usize {
         return Err(CleanError::TooLarge(positions.len()));
     }
@@ -76,12 +89,14 @@ pub fn clean_with_map(
 
     // Drop degenerate triangles, then duplicates (keeping the first).
     let mut tris: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
-    for t in triangles {
+    let mut origin: Vec<u32> = Vec::with_capacity(triangles.len());
+    for (i, t) in triangles.iter().enumerate() {
         let t = [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]];
         if is_degenerate(&welded, t) {
             report.degenerate_dropped += 1;
         } else {
             tris.push(t);
+            origin.push(i as u32);
         }
     }
     let mut keyed: Vec<([u32; 3], u32)> = tris
@@ -103,6 +118,8 @@ pub fn clean_with_map(
     }
     let mut k = keep.iter();
     tris.retain(|_| *k.next().unwrap_or(&true));
+    let mut k = keep.iter();
+    origin.retain(|_| *k.next().unwrap_or(&true));
     if tris.is_empty() {
         return Err(CleanError::NothingLeft {
             degenerate: report.degenerate_dropped,
@@ -133,11 +150,20 @@ pub fn clean_with_map(
         positions: out_positions,
         triangles: tris,
     };
-    let (flipped, non_orientable) = orient(&mut mesh);
-    report.flipped_faces = flipped;
-    report.non_orientable_components = non_orientable;
+    let o = orient(&mut mesh);
+    report.flipped_faces = o.flip.iter().filter(|&&f| f).count();
+    report.non_orientable_components = o.non_orientable;
     let vertex_of_input = map.iter().map(|&w| used[w as usize]).collect();
-    Ok((mesh, report, vertex_of_input))
+    Ok((
+        mesh,
+        report,
+        CleanMap {
+            vertex_of_input,
+            triangle_of_input: origin,
+            reversed: o.flip,
+            non_orientable: o.conflicted,
+        },
+    ))
 }
 
 /// Merges positions closer than `tol` into the first of them (in input order, so deterministic).
@@ -218,10 +244,18 @@ fn is_degenerate(p: &[DVec3], t: [u32; 3]) -> bool {
     !(area2 > 1e-12 * longest)
 }
 
+/// What [`orient`] did.
+struct Orientation {
+    /// Per triangle: reversed relative to the input.
+    flip: Vec<bool>,
+    /// Per triangle: in a component without a consistent orientation.
+    conflicted: Vec<bool>,
+    non_orientable: usize,
+}
+
 /// Orients the faces of every edge-connected component consistently (breadth-first through manifold
 /// edges), then outwards for closed components and by the majority of the input's area for open ones.
-/// Returns (faces flipped relative to the input, non-orientable components).
-fn orient(mesh: &mut Mesh) -> (usize, usize) {
+fn orient(mesh: &mut Mesh) -> Orientation {
     let tris = &mesh.triangles;
     let n = tris.len();
     let he = sorted_half_edges(tris);
@@ -238,6 +272,7 @@ fn orient(mesh: &mut Mesh) -> (usize, usize) {
         _ => {}
     });
     let mut flip = vec![false; n];
+    let mut conflicted = vec![false; n];
     let mut seen = vec![false; n];
     let mut queue = Vec::new();
     let mut component = Vec::new();
@@ -272,6 +307,9 @@ fn orient(mesh: &mut Mesh) -> (usize, usize) {
             }
         }
         non_orientable += conflict as usize;
+        if conflict {
+            component.iter().for_each(|&f| conflicted[f] = true);
+        }
         let p = &mesh.positions;
         let reverse_all = if closed && !conflict {
             // Signed volume about the component's first vertex, with the proposed windings.
@@ -309,14 +347,16 @@ fn orient(mesh: &mut Mesh) -> (usize, usize) {
             }
         }
     }
-    let mut count = 0;
     for (t, &fl) in mesh.triangles.iter_mut().zip(&flip) {
         if fl {
             t.swap(1, 2);
-            count += 1;
         }
     }
-    (count, non_orientable)
+    Orientation {
+        flip,
+        conflicted,
+        non_orientable,
+    }
 }
 
 #[cfg(test)]

@@ -13,7 +13,9 @@ pub mod exact;
 pub mod info;
 pub mod mesh;
 pub mod nurbs;
+pub mod orientation;
 pub mod read;
+pub mod sew;
 pub mod sign;
 pub mod topology;
 pub mod winding;
@@ -125,6 +127,8 @@ pub struct Source {
     /// A CAD model: its format, all its faces (those used are listed in `Surface::exact`).
     pub cad: Option<(read::CadFormat, cad::CadModel)>,
     pub clean: CleanReport,
+    /// A CAD model: how its faces were sewn and oriented.
+    pub sewing: Option<sew::SewReport>,
     pub warnings: Vec<String>,
     pub flipped: bool,
 }
@@ -241,14 +245,20 @@ impl Surface {
         format: read::CadFormat,
         options: &SurfaceOptions,
     ) -> Result<Surface, SurfaceError> {
-        let t = exact::tessellate_model(&model, options.faces.as_deref(), options.chord).map_err(|source| {
+        let mut t = exact::tessellate_model(&model, options.faces.as_deref(), options.chord).map_err(|source| {
             SurfaceError::Faces {
                 path: name.clone(),
                 source,
             }
         })?;
-        let mut s = Self::build(name, &t.positions, &t.triangles, Some(t.parts), options)?;
-        s.source.warnings = model.warnings.clone();
+        let sewing = sew::sew(
+            &mut t,
+            &model.shells.iter().map(|s| s.faces.clone()).collect::<Vec<_>>(),
+        );
+        let mut s = Self::build(name, &t.positions, &t.triangles, Some((t.parts, sewing)), options)?;
+        let mut warnings = model.warnings.clone();
+        warnings.append(&mut s.source.warnings);
+        s.source.warnings = warnings;
         s.source.cad = Some((format, model));
         Ok(s)
     }
@@ -262,30 +272,29 @@ impl Surface {
         Self::build("<memory>".into(), positions, triangles, None, options)
     }
 
-    /// `exact`: for a CAD model, the parameters of every input position and the faces they lie on.
+    /// `exact`: for a CAD model, the parameters of every input position and the faces they lie on, and what
+    /// sewing did.
     fn build(
         name: String,
         positions: &[DVec3],
         triangles: &[[u32; 3]],
-        exact: Option<exact::ExactParts>,
+        exact: Option<(exact::ExactParts, sew::SewReport)>,
         options: &SurfaceOptions,
     ) -> Result<Surface, SurfaceError> {
-        let (mut mesh, clean, vertex_of_input) = mesh::clean_with_map(positions, triangles, options.weld_tolerance)
-            .map_err(|source| SurfaceError::Clean {
-                path: name.clone(),
-                source,
-            })?;
-        let exact = exact.map(|exact::ExactParts { params, faces }| {
-            let mut vertex_param = vec![(0u32, [0.0; 2]); mesh.positions.len()];
-            let mut set = vec![false; mesh.positions.len()];
-            for (i, &v) in vertex_of_input.iter().enumerate() {
-                if v != u32::MAX && !set[v as usize] {
-                    vertex_param[v as usize] = params[i];
-                    set[v as usize] = true;
+        let (mut mesh, clean, map) =
+            mesh::clean_with_map(positions, triangles, options.weld_tolerance).map_err(|source| {
+                SurfaceError::Clean {
+                    path: name.clone(),
+                    source,
                 }
-            }
-            exact::ExactGeometry { faces, vertex_param }
-        });
+            })?;
+        let (exact, mut sewing) = match exact {
+            Some((parts, sewing)) => (
+                Some(exact::ExactGeometry::new(parts, triangles, mesh.positions.len(), &map)),
+                Some(sewing),
+            ),
+            None => (None, None),
+        };
         let bbox = Aabb::of(&mesh.positions).ok_or_else(|| SurfaceError::NoExtent { path: name.clone() })?;
         let scale = bbox.longest_side();
         if !(scale > 0.0 && scale.is_finite()) {
@@ -322,6 +331,10 @@ impl Surface {
         let pseudo_normals = sign::PseudoNormals::build(&mesh, &face_normals);
         let weld = options.weld_tolerance * bbox.size().length() / scale;
         let seam_gap = 2.0 * if exact.is_some() { options.chord.max(weld) } else { weld };
+        let warnings = match (&mut sewing, &exact) {
+            (Some(r), Some(ex)) => orientation::assess(r, ex, &topology, &map, &face_areas, scale * scale),
+            _ => Vec::new(),
+        };
         Ok(Surface {
             pseudo_normals,
             seam_gap,
@@ -333,6 +346,8 @@ impl Surface {
             vertices,
             source: Source {
                 clean,
+                sewing,
+                warnings,
                 flipped: options.flip,
                 ..Default::default()
             },
@@ -608,7 +623,7 @@ impl Surface {
         let ex = self.exact.as_ref()?;
         let nz = &self.normalization;
         let t = self.mesh.triangles[triangle as usize];
-        let f = ex.refine(t, bary, nz.to_model(x))?;
+        let f = ex.refine(triangle, t, bary, nz.to_model(x))?;
         let point = nz.to_internal(f.point);
         // Curvatures scale inversely to lengths; on the other side they change sign and swap.
         let s = nz.scale;
