@@ -78,8 +78,29 @@ fn text(i: &SurfaceInfo) -> String {
     };
     line(
         "components",
-        format!("{} ({orient}; {} faces re-oriented)", i.components, c.flipped_faces),
+        format!("{} ({orient}; {} triangles re-oriented)", i.components, c.flipped_faces),
     );
+    if let Some(w) = &i.sewing {
+        line(
+            "sewing",
+            format!(
+                "{} seams between faces, within {:.3e} ({} vertices snapped, {} inserted; {} boundary edges before)",
+                w.seams, w.tolerance, w.snapped, w.inserted, w.boundary_edges_before
+            ),
+        );
+        let list = |f: &[usize]| f.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+        line(
+            "faces reversed",
+            match w.reversed_faces.len() {
+                0 => "0 (every face's normal agrees with its shell)".to_string(),
+                n => format!(
+                    "{n} to agree with their shell (face{} {})",
+                    if n == 1 { "" } else { "s" },
+                    list(&w.reversed_faces)
+                ),
+            },
+        );
+    }
     line(
         "boundary edges",
         format!("{}{}", i.boundary_edges, if i.closed { " (closed)" } else { "" }),

@@ -22,6 +22,12 @@ pub struct SurfaceReport {
     pub machinable_area: f64,
     pub bbox_min: [f64; 3],
     pub bbox_max: [f64; 3],
+    /// The tool was put on the other side of the surface (--flip).
+    pub flip: bool,
+    /// For a CAD model: the faces (model indices) whose normals were reversed to agree with their shell, and
+    /// those whose side stays ambiguous (see `conefit info`).
+    pub reversed_faces: Vec<usize>,
+    pub ambiguous_faces: Vec<usize>,
 }
 
 #[derive(Serialize)]
@@ -175,6 +181,17 @@ impl<'a> Report<'a> {
                 machinable_area: info.area - atlas.buried_area * nz.scale * nz.scale,
                 bbox_min: info.bbox_min,
                 bbox_max: info.bbox_max,
+                flip: info.flipped,
+                reversed_faces: info
+                    .sewing
+                    .as_ref()
+                    .map(|w| w.reversed_faces.clone())
+                    .unwrap_or_default(),
+                ambiguous_faces: info
+                    .sewing
+                    .as_ref()
+                    .map(|w| w.ambiguous_faces.clone())
+                    .unwrap_or_default(),
             },
             tool: FitToolReport {
                 cone: ToolReport::new(cone),

@@ -177,10 +177,42 @@ impl ExactGeometry {
 
     /// The exact footpoint of `x` (model units) near the mesh footpoint with barycentric weights `bary` in
     /// `triangle`, whose vertices are `corners`: Newton on the triangle's face from the (u, v) interpolated
-    /// between its corners' (u, v) on that face (on a seam, each corner's on this face). None when Newton
-    /// ends outside the trimmed face (then the mesh footpoint, which lies on the face's boundary, stands).
+    /// between its corners' (u, v) on that face (on a seam, each corner's on this face). Where that is not the
+    /// foot of a perpendicular (Newton stopped on the face's edge: the foot may lie across a sewn seam), the
+    /// other faces the corners lie on are tried too, from their corners' (u, v) there, and the nearest result
+    /// inside its face is taken. None when every result ends outside its trimmed face (then the mesh footpoint,
+    /// which lies on the surface's boundary, stands).
     pub fn refine(&self, triangle: u32, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<LocalGeometry> {
         let face = *self.triangle_face.get(triangle as usize)?;
+        let own = self.refine_on(face, corners, bary, x);
+        if let Some((g, true)) = own {
+            return Some(g);
+        }
+        let mut best = own.map(|(g, _)| g);
+        let mut others: Vec<u32> = corners
+            .iter()
+            .flat_map(|&v| self.params_of(v).iter().map(|p| p.0))
+            .filter(|&f| f != face)
+            .collect();
+        others.sort_unstable();
+        others.dedup();
+        for f in others {
+            // The weights of the corners on that face, renormalised.
+            let on = corners.map(|v| self.params_of(v).iter().any(|p| p.0 == f));
+            let w: f64 = (0..3).filter(|&k| on[k]).map(|k| bary[k].max(0.0) + 1e-3).sum();
+            let weights = [0, 1, 2].map(|k| if on[k] { (bary[k].max(0.0) + 1e-3) / w } else { 0.0 });
+            if let Some((g, _)) = self.refine_on(f, corners, weights, x) {
+                if best.is_none_or(|b| g.point.distance(x) < b.point.distance(x)) {
+                    best = Some(g);
+                }
+            }
+        }
+        best
+    }
+
+    /// Newton on `face` from the (u, v) of the `corners` on it, weighted by `weights` (zero for a corner not on
+    /// it): the result, if inside the trimmed face, and whether it is the foot of a perpendicular from `x`.
+    fn refine_on(&self, face: u32, corners: [u32; 3], weights: [f64; 3], x: DVec3) -> Option<(LocalGeometry, bool)> {
         // A corner with one (u, v) on the face anchors the others (a closed face's seam has two).
         let single = corners.iter().find_map(|&v| {
             let mut on = self.params_of(v).iter().filter(|p| p.0 == face);
@@ -189,18 +221,23 @@ impl ExactGeometry {
                 _ => None,
             }
         });
-        let mut uvs = [[0.0; 2]; 3];
+        let mut uv = [0.0; 2];
         for (k, &v) in corners.iter().enumerate() {
-            uvs[k] = self.uv_on(v, face, single)?;
+            if weights[k] != 0.0 {
+                let c = self.uv_on(v, face, single)?;
+                uv = [uv[0] + weights[k] * c[0], uv[1] + weights[k] * c[1]];
+            }
         }
-        let (_, f) = &self.faces[face as usize];
-        let uv = [0, 1].map(|k| bary[0] * uvs[0][k] + bary[1] * uvs[1][k] + bary[2] * uvs[2][k]);
+        let (_, f) = self.faces.get(face as usize)?;
         let c = f.surface.closest_point(x, uv);
         if !c.point.is_finite() || !f.contains(c.uv) {
             return None;
         }
         let g = f.surface.geometry_at(c.uv[0], c.uv[1], f.reversed)?;
-        Some(LocalGeometry { point: c.point, ..g })
+        let r = x - c.point;
+        let tangential = (r - g.normal * r.dot(g.normal)).length();
+        let perpendicular = tangential <= 1e-6 * r.length() + 1e-12 * (x.length() + c.point.length());
+        Some((LocalGeometry { point: c.point, ..g }, perpendicular))
     }
 
     /// The exact normal and curvature at vertex `v` (model units), on the first face it lies on.

@@ -122,8 +122,7 @@ impl Sewer<'_> {
                     {
                         return;
                     }
-                    let foot = pa.lerp(pb, t);
-                    if !members.iter().any(|&v| self.alongside(v, x, pa, pb, foot)) {
+                    if !members.iter().any(|&v| self.alongside(v, x, pa, pb, t)) {
                         return;
                     }
                     let face = self.face_of_tri[e.0 as usize];

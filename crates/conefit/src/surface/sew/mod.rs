@@ -217,18 +217,25 @@ impl Sewer<'_> {
     }
 
     /// Whether boundary vertex `v` (at `x`) lies alongside the edge from `pa` to `pb` rather than beyond its end
-    /// or across it: one of its own boundary edges runs within 30 degrees of parallel to it, and its offset
-    /// from the edge's nearest point `foot` is not along the edge (beyond an end, as where two faces' outer
-    /// boundaries continue each other at a corner).
-    fn alongside(&self, v: u32, x: DVec3, pa: DVec3, pb: DVec3, foot: DVec3) -> bool {
+    /// or across it: one of its own boundary edges runs within 30 degrees of parallel to it, and, where its
+    /// nearest point on the edge is an end (`t` = 0 or 1), its offset from it is not along the edge (as where
+    /// two faces' outer boundaries continue each other at a corner).
+    fn alongside(&self, v: u32, x: DVec3, pa: DVec3, pb: DVec3, t: f64) -> bool {
         let e = (pb - pa).normalize_or_zero();
         let p = &self.m.positions;
         let parallel = self.around[v as usize]
             .iter()
             .filter(|&&w| w != u32::MAX)
             .any(|&w| (p[w as usize] - x).normalize_or_zero().dot(e).abs() >= PARALLEL);
-        let offset = x - foot;
-        parallel && !(offset.normalize_or_zero().dot(e).abs() > BEYOND && offset.length() > 0.0)
+        let end = if t <= 0.0 {
+            Some(pa)
+        } else if t >= 1.0 {
+            Some(pb)
+        } else {
+            None
+        };
+        let beyond = end.is_some_and(|q| (x - q).normalize_or_zero().dot(e).abs() > BEYOND);
+        parallel && !beyond
     }
 
     /// The longest join between positions i and j: the tolerance, or less on a narrow face.
@@ -292,7 +299,7 @@ impl Sewer<'_> {
                     if a != v && b != v && self.joinable(v, a) && self.joinable(v, b) {
                         let (pa, pb) = (p[a as usize], p[b as usize]);
                         let (t, d) = segment_closest(x, pa, pb);
-                        if d < best && self.alongside(v, x, pa, pb, pa.lerp(pb, t)) {
+                        if d < best && self.alongside(v, x, pa, pb, t) {
                             best = d;
                         }
                     }
