@@ -167,7 +167,7 @@ fn check_exact_feet(s: &Surface, outward: f64) {
         assert!(err < 1e-9, "{x}: foot {foot}, exact {truth} ({err:.2e} off)");
         assert!(normal_err < 1e-9, "{x}: normal {} ({normal_err:.2e} off)", f.normal);
         let outside = r.length() > 1.0;
-        assert_eq!(f.inside, (outward > 0.0) == !outside, "{x}: on the wrong side");
+        assert_eq!(f.inside, (outward > 0.0) != outside, "{x}: on the wrong side");
     }
     println!("worst foot error {:.2e}, normal error {:.2e}", worst.0, worst.1);
 }
