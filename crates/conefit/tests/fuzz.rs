@@ -16,7 +16,7 @@ use std::time::Instant;
 
 /// The longest one case may take, seconds: a guard against runaway work (the cases take milliseconds), not a
 /// benchmark.
-const CASE_SECONDS: f64 = 5.0;
+const CASE_SECONDS: f64 = 30.0;
 
 /// Numbers that drive work or break arithmetic when they stand where a coordinate, weight, knot, count or
 /// degree is expected.

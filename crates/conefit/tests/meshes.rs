@@ -148,13 +148,15 @@ fn mesh_files_read_back() {
     let elapsed = t.elapsed().as_secs_f64();
     let envelopes = patch_envelopes(&f.case.surface, &f.atlas, &f.case.cone);
     assert_eq!(paths.len(), envelopes.len() + 2);
-    let surface_triangles = f.case.surface.mesh.triangles.len();
+    // The surface as the maps are drawn on it: refined where its triangles are long.
+    let surface_triangles = f.maps.triangles.len();
+    assert!(surface_triangles >= f.case.surface.mesh.triangles.len());
     let mut expected: Vec<(String, usize, usize)> = envelopes
         .iter()
         .map(|(k, e)| (format!("patch-{k}-envelope.ply"), e.positions.len(), e.triangles.len()))
         .collect();
     for name in ["surface-error.ply", "surface-patches.ply"] {
-        expected.push((name.into(), f.case.surface.mesh.positions.len(), surface_triangles));
+        expected.push((name.into(), f.maps.positions.len(), surface_triangles));
     }
     let mut total = 0;
     for (path, (name, vertices, triangles)) in paths.iter().zip(&expected) {
