@@ -35,6 +35,8 @@ pub enum FaceError {
     NoGeometry { index: usize, kind: String },
     #[error("face {index} has no triangles after tessellation (its trimmed region is empty)")]
     Empty { index: usize },
+    #[error("face {index} ({kind}) cannot be tessellated: {why}")]
+    Unusable { index: usize, kind: String, why: String },
     #[error(transparent)]
     Memory(#[from] crate::memory::MemoryError),
 }
@@ -85,6 +87,17 @@ pub fn tessellate_model(
             index: i,
             kind: face.kind.clone(),
         })?;
+        if let Err(why) = geometry
+            .surface
+            .validate()
+            .and_then(|()| geometry.surface.check_extremes())
+        {
+            return Err(FaceError::Unusable {
+                index: i,
+                kind: face.kind.clone(),
+                why,
+            });
+        }
         faces.push((i, geometry));
     }
     let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
