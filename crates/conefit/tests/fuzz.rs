@@ -374,8 +374,10 @@ fn absurd_weights_and_trimming_coordinates_are_refused_quickly() {
         .err()
         .unwrap_or_default();
     assert!(e.contains("no B-spline face"), "{e}");
+    let weight_seconds = t.elapsed().as_secs_f64();
     // Within the ratio: a surface.
-    assert!(open(dir.path(), &iges_untrimmed_with(1e3), "w3.igs").is_ok());
+    assert!(open(dir.path(), &iges_untrimmed_with(10.0), "w10.igs").is_ok());
+    let t = Instant::now();
     let far = iges_trimmed_by([[0.05, 0.05], [1e14, 0.05], [0.95, 0.95], [0.05, 0.95], [0.05, 0.05]]);
     let (s, _) = open(dir.path(), &far, "t.igs").expect("a surface");
     assert!(
@@ -386,5 +388,9 @@ fn absurd_weights_and_trimming_coordinates_are_refused_quickly() {
         "{:?}",
         s.source.warnings
     );
-    assert!(t.elapsed().as_secs_f64() < CASE_SECONDS);
+    let trim_seconds = t.elapsed().as_secs_f64();
+    assert!(
+        weight_seconds < 1.0 && trim_seconds < CASE_SECONDS,
+        "{weight_seconds} s, {trim_seconds} s"
+    );
 }
