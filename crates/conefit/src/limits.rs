@@ -84,8 +84,9 @@ pub struct RangeError {
     pub what: Quantity,
     /// Its value, in the caller's units.
     pub value: f64,
-    /// The range allowed, in the caller's units.
+    /// The smallest value allowed, in the caller's units.
     pub lo: f64,
+    /// The largest value allowed, in the caller's units.
     pub hi: f64,
     /// The part's size in the caller's units (1 for a relative quantity).
     pub size: f64,
