@@ -82,6 +82,47 @@ fn info_lists_the_faces_of_cad_models() {
     assert!((j["area"].as_f64().unwrap() - two).abs() < 1e-4 * two);
 }
 
+/// The impeller's 48 B-spline faces, each tessellated alone (29 pieces with 19,105 boundary edges before
+/// sewing, welded at their corners only), are sewn into one piece per blade, the hub and one pair of slivers
+/// (11), and only the edges that no other used face shares stay boundary (7,072: the blades' roots run into the
+/// hub, the hub's own rims, the edges against the planes and cylinders).
+#[test]
+fn info_sews_the_impeller_faces() {
+    let impeller = data("turbo3d_kj66_impeller.step");
+    let i = impeller.to_str().unwrap();
+    let j = info_json(&[i]);
+    let w = &j["sewing"];
+    println!(
+        "{} components, {} boundary edges, {w}",
+        j["components"], j["boundary_edges"]
+    );
+    assert_eq!(j["components"], 11);
+    let boundary = j["boundary_edges"].as_u64().unwrap();
+    assert!(boundary < 7500, "{boundary} boundary edges");
+    assert_eq!(j["non_manifold_edges"], 0);
+    assert_eq!(j["cleaning"]["non_orientable_components"], 0);
+    // 73 pairs of faces share edges; every face's normal already agreed with its shell.
+    assert!(w["seams"].as_u64().unwrap() >= 70, "{w}");
+    assert_eq!(w["reversed_faces"], serde_json::json!([]));
+    assert_eq!(w["ambiguous_faces"], serde_json::json!([]));
+    assert!(w["boundary_edges_before"].as_u64().unwrap() > 2 * boundary, "{w}");
+    // The tolerance is twice the largest gap of matching boundaries, well below the chord (5e-5 of the
+    // faces' 200 mm box: 0.01 mm).
+    let tolerance = w["tolerance"].as_f64().unwrap();
+    assert!(tolerance > 1e-3 && tolerance < 5e-3, "{tolerance}");
+    let text = stdout(&conefit(&["info", i]));
+    for needle in ["sewing               73 seams between faces", "faces reversed       0"] {
+        assert!(text.contains(needle), "missing {needle} in\n{text}");
+    }
+    // One blade's five faces are one piece.
+    let j = info_json(&["--faces", "0,1,2,6,8", i]);
+    assert_eq!(
+        (j["components"].as_u64(), j["non_manifold_edges"].as_u64()),
+        (Some(1), Some(0))
+    );
+    assert_eq!(j["sewing"]["seams"], 8);
+}
+
 /// A model of planes and cylinders only: `info` lists its faces, `lines` and `fit` refuse it and write nothing.
 #[test]
 fn a_model_without_b_spline_faces_is_listed_and_refused() {
@@ -274,6 +315,9 @@ fn fit_runs_on_the_propeller_face() {
     assert!((r["tool"]["length"].as_f64().unwrap() - 0.2 * longest).abs() < 1e-9 * longest);
     assert!((r["tolerance"].as_f64().unwrap() - 5e-4 * longest).abs() < 1e-9 * longest);
     assert!((r["surface"]["area"].as_f64().unwrap() - 8289.2).abs() < 1.0);
+    // The face's normal was kept, on the side the tool is on without --flip.
+    assert_eq!(r["surface"]["flip"], false);
+    assert_eq!(r["surface"]["reversed_faces"], serde_json::json!([]));
     assert!(r["patches"].is_array());
     for name in ["report.html", "scene.glb", "surface-error.ply"] {
         assert!(out.join(name).exists(), "{name}");
