@@ -44,7 +44,8 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let (_, tool) = a.checks.tools(cones, a.tool.normalized, &surface.normalization)?;
     let (tol_model, tol) = tolerances(a.tolerance, a.tool.normalized, scale)?;
     let params = Params::default();
-    let mut warnings = Vec::new();
+    // What reading said (faces that could not be built, a tool side left ambiguous), then the checks'.
+    let mut warnings = surface.source.warnings.clone();
     let started = std::time::Instant::now();
     let checks = a.checks.checks(&surface, &tool, tol, &mut warnings)?;
     let check_time = started.elapsed().as_secs_f64();

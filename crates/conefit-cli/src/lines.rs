@@ -17,6 +17,9 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<(), Failure> {
     let surface = a.input.open()?;
+    for w in &surface.source.warnings {
+        eprintln!("warning: {w}");
+    }
     let (model_cone, cone) = a.tool.cones(&surface.normalization)?;
     let params = Params::default();
     let run = conefit::find_lines(&surface, &cone, &params);

@@ -1,5 +1,6 @@
-//! CAD input end to end: `conefit info` lists the faces of IGES and STEP models, `--faces` picks them, malformed
-//! files fail with the file and line, and `conefit fit` runs on the propeller face.
+//! CAD input end to end: `conefit info` lists the faces of IGES and STEP models, `--faces` picks them, faces are
+//! sewn and oriented with their shell, malformed files fail with the file and line, and `conefit fit` runs on the
+//! propeller face.
 
 mod common;
 use common::*;
@@ -121,6 +122,176 @@ fn info_sews_the_impeller_faces() {
         (Some(1), Some(0))
     );
     assert_eq!(j["sewing"]["seams"], 8);
+}
+
+/// A STEP file of rectangular PLANE faces, each (corners in order, its normal by the right hand) with its own
+/// four line edges, `reversed` ones with same_sense .F. (the normal the other way), in one shell.
+fn planes_step(faces: &[[[f64; 3]; 4]], reversed: &[usize], closed: bool) -> String {
+    let mut body = String::from(
+        "#1=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));\n#2=(NAMED_UNIT(*)PLANE_ANGLE_UNIT()SI_UNIT($,.RADIAN.));\n",
+    );
+    let mut next = 10;
+    let mut add = |e: String| {
+        next += 1;
+        body.push_str(&format!("#{next}={e};\n"));
+        next
+    };
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let mut ids = Vec::new();
+    for (k, c) in faces.iter().enumerate() {
+        let point = |add: &mut dyn FnMut(String) -> u64, p: [f64; 3]| {
+            add(format!("CARTESIAN_POINT('',({:.17},{:.17},{:.17}))", p[0], p[1], p[2]))
+        };
+        let dir = |add: &mut dyn FnMut(String) -> u64, d: [f64; 3]| {
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            add(format!(
+                "DIRECTION('',({:.17},{:.17},{:.17}))",
+                d[0] / l,
+                d[1] / l,
+                d[2] / l
+            ))
+        };
+        let mut oriented = Vec::new();
+        for i in 0..4 {
+            let (a, b) = (c[i], c[(i + 1) % 4]);
+            let (pa, pb) = (point(&mut add, a), point(&mut add, b));
+            let (va, vb) = (
+                add(format!("VERTEX_POINT('',#{pa})")),
+                add(format!("VERTEX_POINT('',#{pb})")),
+            );
+            let d = sub(b, a);
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let (o, u) = (point(&mut add, a), dir(&mut add, d));
+            let v = add(format!("VECTOR('',#{u},{len:.17})"));
+            let l = add(format!("LINE('',#{o},#{v})"));
+            let e = add(format!("EDGE_CURVE('',#{va},#{vb},#{l},.T.)"));
+            oriented.push(format!("#{}", add(format!("ORIENTED_EDGE('',*,*,#{e},.T.)"))));
+        }
+        let lp = add(format!("EDGE_LOOP('',({}))", oriented.join(",")));
+        let bound = add(format!("FACE_OUTER_BOUND('',#{lp},.T.)"));
+        let (x, y) = (sub(c[1], c[0]), sub(c[3], c[0]));
+        let n = [
+            x[1] * y[2] - x[2] * y[1],
+            x[2] * y[0] - x[0] * y[2],
+            x[0] * y[1] - x[1] * y[0],
+        ];
+        let (o, z, xd) = (point(&mut add, c[0]), dir(&mut add, n), dir(&mut add, x));
+        let axis = add(format!("AXIS2_PLACEMENT_3D('',#{o},#{z},#{xd})"));
+        let plane = add(format!("PLANE('',#{axis})"));
+        let same = if reversed.contains(&k) { ".F." } else { ".T." };
+        ids.push(format!(
+            "#{}",
+            add(format!("ADVANCED_FACE('',(#{bound}),#{plane},{same})"))
+        ));
+    }
+    let shell = add(format!(
+        "{}('',({}))",
+        if closed { "CLOSED_SHELL" } else { "OPEN_SHELL" },
+        ids.join(",")
+    ));
+    if closed {
+        add(format!("MANIFOLD_SOLID_BREP('',#{shell})"));
+    }
+    format!(
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('planes'),'2;1');\nFILE_NAME('p.step','2026-01-01T00:00:00',('conefit'),\
+         (''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN {{ 1 0 10303 214 1 1 1 1 }}'));\nENDSEC;\nDATA;\n{body}ENDSEC;\n\
+         END-ISO-10303-21;\n"
+    )
+}
+
+/// A box's faces with one of them written inside out is turned outwards, and `info` and report.json say so; two
+/// faces of an open sheet that disagree with equal areas are ambiguous, and every command says so.
+#[test]
+fn faces_are_oriented_with_their_shell_and_ambiguity_is_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (30.0, 20.0, 10.0);
+    let p = |i: usize| [[0.0, a][i & 1], [0.0, b][(i >> 1) & 1], [0.0, c][i >> 2]];
+    // Corners counter-clockwise seen from outside: the bottom, top, front, back, left and right faces.
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let faces: Vec<[[f64; 3]; 4]> = quads.iter().map(|q| q.map(p)).collect();
+    let boxed = dir.path().join("box.step");
+    std::fs::write(&boxed, planes_step(&faces, &[3], true)).unwrap();
+    let file = boxed.to_str().unwrap();
+    let j = info_json(&[file, "--faces", "0-5"]);
+    assert_eq!(
+        (j["components"].as_u64(), j["boundary_edges"].as_u64()),
+        (Some(1), Some(0)),
+        "{j}"
+    );
+    assert_eq!(j["sewing"]["reversed_faces"], serde_json::json!([3]), "{}", j["sewing"]);
+    assert_eq!(j["warnings"], serde_json::json!([]));
+    let text = stdout(&conefit(&["info", file, "--faces", "0-5"]));
+    assert!(
+        text.contains("faces reversed       1 to agree with their shell (face 3)"),
+        "{text}"
+    );
+    // report.json records the reversed face and --flip (a tool longer than the box: nothing to fit, quickly).
+    let out = dir.path().join("out");
+    let o = conefit(&[
+        "fit",
+        file,
+        "--faces",
+        "0-5",
+        "--flip",
+        "--normalized",
+        "--length",
+        "3",
+        "--slope",
+        "0.1",
+        "--width",
+        "0.2",
+        "--no-check",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let r = json(&out.join("report.json"));
+    assert_eq!(r["surface"]["flip"], true);
+    assert_eq!(r["surface"]["reversed_faces"], serde_json::json!([3]));
+    // A roof of two equal faces sharing a ridge, the second written inside out: no side has the larger area.
+    let roof = [
+        [[0.0, 0.0, 0.0], [a, 0.0, 0.0], [a, b, c], [0.0, b, c]],
+        [[0.0, b, c], [a, b, c], [a, 2.0 * b, 0.0], [0.0, 2.0 * b, 0.0]],
+    ];
+    let sheet = dir.path().join("roof.step");
+    std::fs::write(&sheet, planes_step(&roof, &[1], false)).unwrap();
+    let file = sheet.to_str().unwrap();
+    let j = info_json(&[file, "--faces", "0,1"]);
+    assert_eq!(j["components"], 1, "{j}");
+    assert_eq!(
+        j["sewing"]["ambiguous_faces"],
+        serde_json::json!([0, 1]),
+        "{}",
+        j["sewing"]
+    );
+    let o = conefit(&[
+        "lines",
+        file,
+        "--faces",
+        "0,1",
+        "--normalized",
+        "--length",
+        "3",
+        "--slope",
+        "0.1",
+        "--width",
+        "0.2",
+        "-o",
+        dir.path().join("l.json").to_str().unwrap(),
+    ]);
+    ok(&o);
+    let e = stderr(&o);
+    assert!(e.contains("warning: the tool side on faces 0, 1 is ambiguous"), "{e}");
+    let text = stdout(&conefit(&["info", file, "--faces", "0,1"]));
+    assert!(text.contains("ambiguous"), "{text}");
 }
 
 /// A model of planes and cylinders only: `info` lists its faces, `lines` and `fit` refuse it and write nothing.
