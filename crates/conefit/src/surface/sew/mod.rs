@@ -5,13 +5,15 @@
 //! the soup before welding:
 //!
 //! 1. **Snapping**: boundary vertices of different faces within the tolerance of each other are clustered
-//!    (closest pairs first; a cluster never holds two vertices of one face, so a face's own edges never
-//!    collapse) and take the position of the cluster's first vertex.
-//! 2. **T-junctions**: a cluster within the tolerance of the inside of another face's boundary edge is inserted
-//!    into it: the triangle on that edge is split (a fan from its opposite corner, or from a point of the face at
-//!    its centre in (u, v) when several of its edges receive vertices). The new vertex takes the exact position
-//!    of the one inserted, so that welding joins them, and its (u, v) on the receiving face is the face's Newton
-//!    closest point from the (u, v) interpolated along the edge. Passes repeat until nothing is inserted.
+//!    (closest pairs first; every two members of a cluster within the tolerance of each other and never of one
+//!    face, so a face's own edges never collapse) and take the position of the cluster's first vertex.
+//! 2. **T-junctions**: a cluster within the tolerance of the inside of another face's boundary edge, and
+//!    alongside it (one of its own boundary edges within 30 degrees of parallel, and not beyond the edge's end),
+//!    is inserted into it: the triangle on that edge is split (a fan from its opposite corner, or from a point
+//!    of the face at its centre in (u, v) when several of its edges receive vertices; never when a new triangle
+//!    would turn over). The new vertex takes the exact position of the one inserted, so that welding joins
+//!    them, and its (u, v) on the receiving face is the face's Newton closest point from the (u, v)
+//!    interpolated along the edge. Passes repeat (at most [`PASSES`]) until nothing is inserted.
 //!
 //! A face's own periodic seam or collapsed edge (two boundary vertices of one face far apart in (u, v) at one
 //! point) is sewn like a seam between faces.
@@ -21,13 +23,13 @@
 //!
 //! **The tolerance** is derived from the model, as CAD sewing takes it from the model's own tolerances: every
 //! boundary vertex lies on its face, and the other face's boundary edge is a chord of the shared edge, so gaps
-//! up to about the tessellation's chord c are expected (on the impeller the gaps of matching boundaries are
-//! below 0.33 c, the next ones 0.9 c and more). The gaps actually found (the distance of every boundary vertex
-//! to the nearest boundary edge it may be sewn to, up to [`GAP_SEARCH`] c) are sorted and followed from the
-//! smallest while each is at most twice the one before: the last one, G, is the largest gap between matching
-//! boundaries, and the tolerance is max([`CHORD_FACTOR`] c, 2 G). A join is moreover never longer than
-//! [`WIDTH_FRACTION`] of the width (2 area / perimeter) of either face, so that distinct edges of a narrow face
-//! never merge.
+//! up to about the tessellation's chord c could be expected. The gaps actually found (the distance of every
+//! boundary vertex to the nearest boundary edge it may be sewn to and lies alongside, up to [`GAP_SEARCH`] c)
+//! are sorted and followed from the smallest while each is at most twice the one before: the last one, G, is
+//! the largest gap between matching boundaries, and the tolerance is max(2 G, [`LOOP_FACTOR`] c). On the
+//! impeller G is 0.19 c (no other boundary vertex lies alongside an edge within 16 c); twice the chord, tried
+//! first, joined boundaries that do not match. A join is moreover never longer than [`WIDTH_FRACTION`] of the
+//! width (2 area / perimeter) of either face, so that distinct edges of a narrow face never merge.
 
 mod geometry;
 mod join;
@@ -52,7 +54,7 @@ const PARALLEL: f64 = 0.866;
 /// ... and its offset from the edge is not within 45 degrees of the edge's direction.
 const BEYOND: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// Insertion passes at most.
-const PASSES: usize = 4;
+pub const PASSES: usize = 4;
 /// Two boundary vertices of one face are one point of a closed face (a periodic seam, a pole) when their
 /// parameters differ by more than this fraction of the domain.
 const DISTANT_UV: f64 = 0.25;
