@@ -27,8 +27,8 @@
 //! boundary vertex to the nearest boundary edge it may be sewn to and lies alongside, up to [`GAP_SEARCH`] c)
 //! are sorted and followed from the smallest while each is at most twice the one before: the last one, G, is
 //! the largest gap between matching boundaries, and the tolerance is max(2 G, [`LOOP_FACTOR`] c). On the
-//! impeller G is 0.19 c (no other boundary vertex lies alongside an edge within 16 c); twice the chord, tried
-//! first, joined boundaries that do not match. A join is moreover never longer than [`WIDTH_FRACTION`] of the
+//! impeller G is 0.19 c (no other boundary vertex lies alongside an edge within 16 c); twice the chord would
+//! sew the same seams but move vertices by up to 2 c. A join is moreover never longer than [`WIDTH_FRACTION`] of the
 //! width (2 area / perimeter) of either face, so that distinct edges of a narrow face never merge.
 
 mod geometry;
