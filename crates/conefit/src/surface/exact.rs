@@ -1,10 +1,12 @@
 //! CAD surfaces behind the same interface as meshes: the B-spline faces of a model are tessellated (for the
 //! segmentation, the BVH and the first guess of every footpoint) with a chord error well below the fitting
-//! tolerance, and every footpoint is then refined onto the exact B-spline by Newton's method from the mesh
-//! footpoint, with the exact normal and principal curvatures. Later stages see no difference but accuracy.
+//! tolerance and sewn into one mesh ([`super::sew`]), and every footpoint is then refined onto the exact
+//! B-spline by Newton's method from the mesh footpoint, with the exact normal and principal curvatures (across a
+//! sewn seam, on the face the foot lies on). Later stages see no difference but accuracy.
 
-use super::cad::CadModel;
+use super::cad::{self, CadModel};
 use super::nurbs::{LocalGeometry, TrimmedSurface};
+use super::{read, sew, Footpoint, Surface, SurfaceError, SurfaceOptions};
 use crate::geom::DVec3;
 use rayon::prelude::*;
 
@@ -245,5 +247,62 @@ impl ExactGeometry {
         let &(f, uv) = self.params_of(v).first()?;
         let (_, face) = &self.faces[f as usize];
         face.surface.geometry_at(uv[0], uv[1], face.reversed)
+    }
+}
+
+impl Surface {
+    /// Prepares the B-spline faces of a CAD model (all of them, or `options.faces`): tessellated for the mesh
+    /// stages, sewn along their shared edges ([`sew`]) and oriented with their shells, with footpoints refined
+    /// onto the exact faces (this module).
+    pub fn from_cad(
+        name: String,
+        model: cad::CadModel,
+        format: read::CadFormat,
+        options: &SurfaceOptions,
+    ) -> Result<Surface, SurfaceError> {
+        let mut t = tessellate_model(&model, options.faces.as_deref(), options.chord).map_err(|source| {
+            SurfaceError::Faces {
+                path: name.clone(),
+                source,
+            }
+        })?;
+        let sewing = sew::sew(
+            &mut t,
+            &model.shells.iter().map(|s| s.faces.clone()).collect::<Vec<_>>(),
+        );
+        let mut s = Self::build(name, &t.positions, &t.triangles, Some((t.parts, sewing)), options)?;
+        let mut warnings = model.warnings.clone();
+        warnings.append(&mut s.source.warnings);
+        s.source.warnings = warnings;
+        s.source.cad = Some((format, model));
+        Ok(s)
+    }
+
+    /// For a CAD model: the footpoint refined onto the exact face (Newton from the mesh footpoint), with the
+    /// exact normal turned to the mesh's side (`side`: the triangle's normal) and the exact curvatures, in
+    /// internal units.
+    pub(super) fn exact_foot(&self, x: DVec3, triangle: u32, bary: [f64; 3], side: DVec3) -> Option<Footpoint> {
+        let ex = self.exact.as_ref()?;
+        let nz = &self.normalization;
+        let t = self.mesh.triangles[triangle as usize];
+        let f = ex.refine(triangle, t, bary, nz.to_model(x))?;
+        let point = nz.to_internal(f.point);
+        // Curvatures scale inversely to lengths; on the other side they change sign and swap.
+        let s = nz.scale;
+        let (normal, k1, k2, d1, d2) = if f.normal.dot(side) >= 0.0 {
+            (f.normal, f.k1 * s, f.k2 * s, f.d1, f.d2)
+        } else {
+            (-f.normal, -f.k2 * s, -f.k1 * s, f.d2, f.d1)
+        };
+        Some(Footpoint {
+            point,
+            distance: point.distance(x),
+            normal,
+            k1,
+            k2,
+            d1,
+            d2,
+            ..Default::default()
+        })
     }
 }

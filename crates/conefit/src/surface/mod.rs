@@ -237,32 +237,6 @@ impl Surface {
         Ok(s)
     }
 
-    /// Prepares the B-spline faces of a CAD model (all of them, or `options.faces`): tessellated for the mesh
-    /// stages, with footpoints refined onto the exact faces ([`exact`]).
-    pub fn from_cad(
-        name: String,
-        model: cad::CadModel,
-        format: read::CadFormat,
-        options: &SurfaceOptions,
-    ) -> Result<Surface, SurfaceError> {
-        let mut t = exact::tessellate_model(&model, options.faces.as_deref(), options.chord).map_err(|source| {
-            SurfaceError::Faces {
-                path: name.clone(),
-                source,
-            }
-        })?;
-        let sewing = sew::sew(
-            &mut t,
-            &model.shells.iter().map(|s| s.faces.clone()).collect::<Vec<_>>(),
-        );
-        let mut s = Self::build(name, &t.positions, &t.triangles, Some((t.parts, sewing)), options)?;
-        let mut warnings = model.warnings.clone();
-        warnings.append(&mut s.source.warnings);
-        s.source.warnings = warnings;
-        s.source.cad = Some((format, model));
-        Ok(s)
-    }
-
     /// Prepares a surface from triangles in model units (welded and oriented like a file's).
     pub fn from_triangles(
         positions: &[DVec3],
@@ -614,34 +588,6 @@ impl Surface {
         } else {
             rn.dot(own) < -0.5
         }
-    }
-
-    /// For a CAD model: the footpoint refined onto the exact face (Newton from the mesh footpoint), with the
-    /// exact normal turned to the mesh's side (`side`: the triangle's normal) and the exact curvatures, in
-    /// internal units.
-    fn exact_foot(&self, x: DVec3, triangle: u32, bary: [f64; 3], side: DVec3) -> Option<Footpoint> {
-        let ex = self.exact.as_ref()?;
-        let nz = &self.normalization;
-        let t = self.mesh.triangles[triangle as usize];
-        let f = ex.refine(triangle, t, bary, nz.to_model(x))?;
-        let point = nz.to_internal(f.point);
-        // Curvatures scale inversely to lengths; on the other side they change sign and swap.
-        let s = nz.scale;
-        let (normal, k1, k2, d1, d2) = if f.normal.dot(side) >= 0.0 {
-            (f.normal, f.k1 * s, f.k2 * s, f.d1, f.d2)
-        } else {
-            (-f.normal, -f.k2 * s, -f.k1 * s, f.d2, f.d1)
-        };
-        Some(Footpoint {
-            point,
-            distance: point.distance(x),
-            normal,
-            k1,
-            k2,
-            d1,
-            d2,
-            ..Default::default()
-        })
     }
 
     /// Whether the point with barycentric coordinates `bary` in `triangle` lies on the surface boundary.
