@@ -28,6 +28,9 @@ pub struct ExactGeometry {
     /// faces were tessellated.
     pub param_start: Vec<u32>,
     pub params: Vec<(u32, [f64; 2])>,
+    /// For every face: its triangles wind against its normal (cleaning reversed it to agree with its shell,
+    /// or the tool was put on the other side), by the majority of its triangles.
+    pub face_against: Vec<bool>,
 }
 
 /// Why the faces of a model cannot become a surface.
@@ -146,16 +149,21 @@ impl ExactGeometry {
         }
         param_start.push(out.len() as u32);
         // Every corner of an input triangle lies on its face: the first corner's says which.
-        let triangle_face = map
+        let triangle_face: Vec<u32> = map
             .triangle_of_input
             .iter()
             .map(|&t| params[triangles[t as usize][0] as usize].0)
             .collect();
+        let mut votes = vec![0i64; faces.len()];
+        for (&f, &r) in triangle_face.iter().zip(&map.reversed) {
+            votes[f as usize] += if r { 1 } else { -1 };
+        }
         ExactGeometry {
             faces,
             triangle_face,
             param_start,
             params: out,
+            face_against: votes.into_iter().map(|v| v > 0).collect(),
         }
     }
 
@@ -184,13 +192,15 @@ impl ExactGeometry {
     /// other faces the corners lie on are tried too, from their corners' (u, v) there, and the nearest result
     /// inside its face is taken. None when every result ends outside its trimmed face (then the mesh footpoint,
     /// which lies on the surface's boundary, stands).
-    pub fn refine(&self, triangle: u32, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<LocalGeometry> {
+    ///
+    /// Returns the foot and the face it lies on.
+    pub fn refine(&self, triangle: u32, corners: [u32; 3], bary: [f64; 3], x: DVec3) -> Option<(LocalGeometry, u32)> {
         let face = *self.triangle_face.get(triangle as usize)?;
         let own = self.refine_on(face, corners, bary, x);
         if let Some((g, true)) = own {
-            return Some(g);
+            return Some((g, face));
         }
-        let mut best = own.map(|(g, _)| g);
+        let mut best = own.map(|(g, _)| (g, face));
         let mut others: Vec<u32> = corners
             .iter()
             .flat_map(|&v| self.params_of(v).iter().map(|p| p.0))
@@ -204,8 +214,8 @@ impl ExactGeometry {
             let w: f64 = (0..3).filter(|&k| on[k]).map(|k| bary[k].max(0.0) + 1e-3).sum();
             let weights = [0, 1, 2].map(|k| if on[k] { (bary[k].max(0.0) + 1e-3) / w } else { 0.0 });
             if let Some((g, _)) = self.refine_on(f, corners, weights, x) {
-                if best.is_none_or(|b| g.point.distance(x) < b.point.distance(x)) {
-                    best = Some(g);
+                if best.is_none_or(|b| g.point.distance(x) < b.0.point.distance(x)) {
+                    best = Some((g, f));
                 }
             }
         }
@@ -279,13 +289,20 @@ impl Surface {
     }
 
     /// For a CAD model: the footpoint refined onto the exact face (Newton from the mesh footpoint), with the
-    /// exact normal turned to the mesh's side (`side`: the triangle's normal) and the exact curvatures, in
-    /// internal units.
+    /// exact normal turned to the mesh's side (`side`: the triangle's normal; for a foot across a sewn seam, on
+    /// another face, the side that face's triangles wind to) and the exact curvatures, in internal units.
     pub(super) fn exact_foot(&self, x: DVec3, triangle: u32, bary: [f64; 3], side: DVec3) -> Option<Footpoint> {
         let ex = self.exact.as_ref()?;
         let nz = &self.normalization;
         let t = self.mesh.triangles[triangle as usize];
-        let f = ex.refine(triangle, t, bary, nz.to_model(x))?;
+        let (f, face) = ex.refine(triangle, t, bary, nz.to_model(x))?;
+        let side = if ex.triangle_face.get(triangle as usize) == Some(&face) {
+            side
+        } else if ex.face_against.get(face as usize) == Some(&true) {
+            -f.normal
+        } else {
+            f.normal
+        };
         let point = nz.to_internal(f.point);
         // Curvatures scale inversely to lengths; on the other side they change sign and swap.
         let s = nz.scale;

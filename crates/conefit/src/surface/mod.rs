@@ -262,7 +262,7 @@ impl Surface {
                     source,
                 }
             })?;
-        let (exact, mut sewing) = match exact {
+        let (mut exact, mut sewing) = match exact {
             Some((parts, sewing)) => (
                 Some(exact::ExactGeometry::new(parts, triangles, mesh.positions.len(), &map)),
                 Some(sewing),
@@ -285,6 +285,9 @@ impl Surface {
             for t in &mut mesh.triangles {
                 t.swap(1, 2);
             }
+            exact
+                .iter_mut()
+                .for_each(|ex| ex.face_against.iter_mut().for_each(|a| *a = !*a));
         }
         let topology = Topology::build(&mesh);
         let (face_normals, face_areas): (Vec<DVec3>, Vec<f64>) = mesh
