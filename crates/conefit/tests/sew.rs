@@ -296,3 +296,60 @@ fn a_box_with_a_split_top_sews_closed_and_turns_a_reversed_side_outwards() {
     // No edge is shared by more than two triangles.
     assert!(r.topology.neighbors.iter().all(|n| !n.contains(&NON_MANIFOLD)));
 }
+
+/// Points in front of the impeller's blades near their tips (where the thin tip faces meet the blade faces at
+/// sharp edges), at tool distance: outside, whichever face their exact foot lands on. A foot that crossed a
+/// sewn seam once took the side of the triangle it was found from, and put such points 5.8 mm inside.
+#[test]
+fn points_in_front_of_the_impeller_blade_tips_are_outside() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/turbo3d_kj66_impeller.step");
+    let s = Surface::open(&path, &SurfaceOptions::default()).unwrap();
+    let ex = s.exact.as_ref().unwrap();
+    let nz = s.normalization;
+    // The tip faces (40 x 47 or 48 control points), and every triangle of any face within 1 mm of them.
+    let tips: Vec<u32> = (0..ex.faces.len() as u32)
+        .filter(|&f| ex.faces[f as usize].1.surface.count_u == 40)
+        .collect();
+    assert_eq!(tips.len(), 9);
+    let centroid = |t: usize| {
+        s.mesh.triangles[t]
+            .map(|v| nz.to_model(s.mesh.positions[v as usize]))
+            .iter()
+            .sum::<DVec3>()
+            / 3.0
+    };
+    let on_tip: Vec<DVec3> = (0..s.mesh.triangles.len())
+        .filter(|&t| tips.contains(&ex.triangle_face[t]))
+        .step_by(7)
+        .map(centroid)
+        .collect();
+    let near = |c: DVec3| on_tip.iter().any(|p| p.distance_squared(c) < 1.0);
+    let (mut tested, mut wrong) = (0, Vec::new());
+    for t in (0..s.mesh.triangles.len()).step_by(3) {
+        let c = centroid(t);
+        if !near(c) {
+            continue;
+        }
+        let n = s.face_normals[t];
+        let (a, b) = conefit::geom::orthonormal_basis(n);
+        // Outwards along the normal and tilted by up to 60 degrees, 1 to 3 mm away: outside the blade.
+        for (k, d) in [1.0, 2.0, 3.0].iter().enumerate() {
+            for dir in [n, n + 1.2 * a, n - 1.2 * a, n + 1.2 * b, n - 1.2 * b] {
+                let x = c + d * dir.normalize() * (1.0 + 0.1 * k as f64);
+                let f = s.footpoint(nz.to_internal(x));
+                tested += 1;
+                if f.inside {
+                    wrong.push((x, nz.length_to_model(f.signed_distance())));
+                }
+            }
+        }
+    }
+    println!("{tested} points in front of the tips, {} inside", wrong.len());
+    assert!(tested > 10_000, "{tested}");
+    assert!(
+        wrong.is_empty(),
+        "{} of {tested} inside, e.g. {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(5)]
+    );
+}
