@@ -27,7 +27,11 @@ pub struct Args {
 
 /// The tolerance in model and internal units from the argument; refused unless positive.
 pub fn tolerances(given: Option<f64>, normalized: bool, scale: f64) -> Result<(f64, f64), Failure> {
-    let t = given.unwrap_or(if normalized { 5e-4 } else { 5e-4 * scale });
+    let t = given.unwrap_or(if normalized {
+        conefit::DEFAULT_TOLERANCE
+    } else {
+        conefit::DEFAULT_TOLERANCE * scale
+    });
     if !(t > 0.0 && t.is_finite()) {
         return Err(Failure::usage(format!(
             "--tolerance: the tolerance must be a positive number (got {t})"

@@ -80,6 +80,21 @@ fn text(i: &SurfaceInfo) -> String {
         "components",
         format!("{} ({orient}; {} triangles re-oriented)", i.components, c.flipped_faces),
     );
+    line(
+        "refined",
+        match &i.refined {
+            Some(r) => format!(
+                "{} triangles with edges longer than {:.4e} (the longest {:.4e}) split into {} (the surface now has {})",
+                r.split,
+                r.max_edge,
+                r.longest_input_edge,
+                r.triangles_after - (r.triangles_before - r.split),
+                r.triangles_after
+            ),
+            None if i.sewing.is_some() => "no (CAD faces: curvature from the exact surfaces)".to_string(),
+            None => "no (no edge longer than the integration step)".to_string(),
+        },
+    );
     if let Some(w) = &i.sewing {
         line(
             "sewing",

@@ -36,7 +36,7 @@ pub mod surface;
 pub mod synth;
 pub mod tool;
 
-pub use params::Params;
+pub use params::{Params, DEFAULT_TOLERANCE};
 pub use progress::{Progress, Silent};
 pub use surface::{Footpoint, Surface, SurfaceOptions};
 pub use tool::{Cone, Cylinder, Tool};

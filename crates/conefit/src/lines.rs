@@ -50,6 +50,13 @@ impl Admissible {
     }
 }
 
+/// The size of a normal curvature below which a line of the cone's length along it stays within the line
+/// tolerance of the surface: a curve of curvature k departs from its chord of length L by k L^2 / 8, so
+/// 8 line_tolerance / L^2 (see [`admissible_directions`]).
+pub fn flat_curvature(cone: &Cone, params: &Params) -> f64 {
+    8.0 * params.line_tolerance / (cone.length * cone.length)
+}
+
 /// Below this (normalised units), both Hessian entries count as zero: a planar point.
 const PLANAR: f64 = 1e-6;
 
@@ -59,13 +66,26 @@ const PLANAR: f64 = 1e-6;
 /// principal frame: real iff k_1 k_2 <= 0, so hyperbolic footpoints and elliptic ones with the point between
 /// the two centres of curvature (Remark 1) both give directions; a parabolic point (one k zero) gives two
 /// (Fig. 7), other points four.
-pub fn admissible_directions(fp: &Footpoint, c: f64) -> Admissible {
+///
+/// `flat` ([`flat_curvature`]): a principal curvature at most `flat` in size counts as zero: a line of the tool's
+/// length along it stays within the line tolerance of the surface, so the point is parabolic within what can be
+/// told apart. On a developable surface (a hull, a ruled blade) the curvature along the rulings is zero, and an
+/// estimate a little off zero would otherwise end every integral curve: on the elliptic side there is no
+/// direction at all, on the hyperbolic side two pairs open up by sqrt(k2 / k1), degrees off the ruling.
+pub fn admissible_directions(fp: &Footpoint, c: f64, flat: f64) -> Admissible {
     // The frame normal is the smooth normal, turned to the point's side; curvatures follow the turn.
-    let (n, ka, kb) = if !fp.inside {
+    let (n, mut ka, mut kb) = if !fp.inside {
         (fp.normal, fp.k1, fp.k2)
     } else {
         (-fp.normal, -fp.k1, -fp.k2)
     };
+    if ka.abs().min(kb.abs()) <= flat {
+        if ka.abs() <= kb.abs() {
+            ka = 0.0;
+        } else {
+            kb = 0.0;
+        }
+    }
     let h = fp.distance;
     let hess = |k: f64| k / (h * k - 1.0);
     let (ha, hb) = (hess(ka), hess(kb));
@@ -270,7 +290,7 @@ fn lines_from_seed(surface: &Surface, seed: &Seed, face_region: &[u32], cone: &C
     if fp.on_boundary || !fp.distance.is_finite() {
         return r;
     }
-    let adm = admissible_directions(&fp, cone.slope);
+    let adm = admissible_directions(&fp, cone.slope, flat_curvature(cone, params));
     for &u0 in adm.dirs() {
         r.curves += 1;
         let Some(curve) = trace(surface, seed.point, &fp, u0, cone, params) else {
@@ -303,6 +323,7 @@ fn trace(surface: &Surface, start: DVec3, fp0: &Footpoint, u0: DVec3, cone: &Con
     let c = cone.slope;
     let delta = params.delta;
     let cos_step = params.eps_linear_deg.to_radians().cos();
+    let flat = flat_curvature(cone, params);
     let cos_turn = params.eps_turn_deg.to_radians().cos();
     let margin = 2.0 * delta * c;
     let (lo, hi) = (cone.distance_at(0.0) - margin, cone.distance_at(cone.length) + margin);
@@ -321,7 +342,7 @@ fn trace(surface: &Surface, start: DVec3, fp0: &Footpoint, u0: DVec3, cone: &Con
             if (sign > 0.0 && fp.distance > hi) || (sign < 0.0 && fp.distance < lo) {
                 break;
             }
-            let Some((v, cos)) = admissible_directions(&fp, c).closest_to(u, c) else {
+            let Some((v, cos)) = admissible_directions(&fp, c, flat).closest_to(u, c) else {
                 break;
             };
             if cos < cos_step || v.dot(u0) < cos_turn {
@@ -479,7 +500,7 @@ mod tests {
             let g = a.at(u, v);
             let x = nz.to_internal(g.point + h * g.normal);
             let fp = s.footpoint(x);
-            let adm = admissible_directions(&fp, c);
+            let adm = admissible_directions(&fp, c, 0.0);
             assert!(!adm.isotropic);
             assert_eq!(adm.dirs().len(), 4, "at ({u}, {v})");
             let dist = |y: DVec3| torus_distance(nz.to_model(y), 0.35, 0.15) / nz.scale;
@@ -513,15 +534,15 @@ mod tests {
         };
         let c = 0.2;
         // Cylinder seen from outside (k along the axis 0): two directions along the rulings (Fig. 7).
-        let a = admissible_directions(&fp(-2.0, 0.0, 0.1), c);
+        let a = admissible_directions(&fp(-2.0, 0.0, 0.1), c, 0.0);
         assert_eq!(a.dirs().len(), 2);
         for v in a.dirs() {
             assert!(v.x.abs() < 1e-12 && (v.y.abs() - (1.0 - c * c).sqrt()).abs() < 1e-12 && (v.z - c).abs() < 1e-12);
         }
         // Convex sphere: none.
-        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), c).dirs().is_empty());
+        assert!(admissible_directions(&fp(-2.0, -2.0, 0.1), c, 0.0).dirs().is_empty());
         // Plane: isotropic, and the closest direction keeps the current heading.
-        let p = admissible_directions(&fp(0.0, 0.0, 0.1), c);
+        let p = admissible_directions(&fp(0.0, 0.0, 0.1), c, 0.0);
         assert!(p.isotropic);
         let u = DVec3::new(0.6, 0.8, 0.0);
         let (v, _) = p.closest_to(u, c).unwrap();
@@ -529,13 +550,13 @@ mod tests {
         // Remark 1: an elliptic point (both curvatures towards the point) with the point between the two
         // centres of curvature (1/k2 < h < 1/k1) has four directions; nearer than both centres, none.
         let (k1, k2) = (1.0 / 0.8, 1.0 / 0.3);
-        let e = admissible_directions(&fp(k1, k2, 0.5), c);
+        let e = admissible_directions(&fp(k1, k2, 0.5), c, 0.0);
         assert_eq!(e.dirs().len(), 4);
         let hess = |k: f64| k / (0.5 * k - 1.0);
         for v in e.dirs() {
             assert!((hess(k1) * v.x * v.x + hess(k2) * v.y * v.y).abs() < 1e-12);
         }
-        assert!(admissible_directions(&fp(k1, k2, 0.2), c).dirs().is_empty());
+        assert!(admissible_directions(&fp(k1, k2, 0.2), c, 0.0).dirs().is_empty());
         // The point on the other side: curvatures turn with the normal.
         let below = admissible_directions(
             &Footpoint {
@@ -543,6 +564,7 @@ mod tests {
                 ..fp(2.0, 0.0, 0.1)
             },
             c,
+            0.0,
         );
         assert_eq!(below.dirs().len(), 2);
         assert!(below.dirs().iter().all(|v| (v.z + c).abs() < 1e-12));

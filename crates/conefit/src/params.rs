@@ -3,6 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The fitting tolerance when none is given, relative to the longest bounding-box side: the paper's 5e-4
+/// (Sec. 5).
+pub const DEFAULT_TOLERANCE: f64 = 5e-4;
+
 /// Table 1 of the paper. Lengths are relative to the longest bounding-box side of the surface.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

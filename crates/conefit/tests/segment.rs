@@ -12,7 +12,12 @@ use std::collections::BTreeSet;
 use std::sync::OnceLock;
 
 fn surface(positions: &[DVec3], triangles: &[[u32; 3]]) -> Surface {
-    Surface::from_triangles(positions, triangles, &SurfaceOptions::default()).unwrap()
+    // The triangles as given (not split where long): the regions are counted in them.
+    let options = SurfaceOptions {
+        max_edge: 0.0,
+        ..Default::default()
+    };
+    Surface::from_triangles(positions, triangles, &options).unwrap()
 }
 
 /// A flat grid of `m` x `m` quads in z = 0 with jittered interior vertices and random diagonals.

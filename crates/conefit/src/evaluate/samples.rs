@@ -9,8 +9,8 @@
 //! sample decided.
 
 use crate::geom::DVec3;
+use crate::surface::refine;
 use crate::surface::Surface;
-use hashbrown::HashMap;
 use serde::Serialize;
 
 /// The spacing of the samples: this many times the edge of an equilateral triangle of the mesh's mean
@@ -53,10 +53,29 @@ impl SampleMesh {
         if !(spacing > 0.0) {
             spacing = MAX_SPACING;
         }
-        while leaves(&mesh.positions, &mesh.triangles, spacing) > MAX_TRIANGLES.max(2 * n) {
-            spacing *= std::f64::consts::SQRT_2;
-        }
-        let mut s = refine(&mesh.positions, &mesh.triangles, &surface.face_areas, spacing);
+        let spacing = refine::spacing_within(&mesh.positions, &mesh.triangles, spacing, MAX_TRIANGLES.max(2 * n));
+        let b = refine::bisect(&mesh.positions, &mesh.triangles, spacing);
+        let areas = b
+            .triangles
+            .iter()
+            .zip(&b.parent)
+            .map(|(q, &f)| {
+                if mesh.triangles[f as usize] == *q {
+                    surface.face_areas[f as usize]
+                } else {
+                    let [x, y, z] = q.map(|v| b.positions[v as usize]);
+                    0.5 * (y - x).cross(z - x).length()
+                }
+            })
+            .collect();
+        let mut s = SampleMesh {
+            positions: b.positions,
+            triangles: b.triangles,
+            parent: b.parent,
+            areas,
+            spacing,
+            split: b.split,
+        };
         let first_new = mesh.positions.len();
         if surface.exact.is_some() && s.positions.len() > first_new {
             let feet = surface.footpoints(&s.positions[first_new..]);
@@ -68,97 +87,6 @@ impl SampleMesh {
         }
         s
     }
-}
-
-/// Squared length of the longest edge of (a, b, c) and which edge it is (0: a-b, 1: b-c, 2: c-a).
-#[inline]
-fn longest(p: &[DVec3], t: [u32; 3]) -> (f64, usize) {
-    let mut best = (-1.0, 0);
-    for k in 0..3 {
-        let l = p[t[k] as usize].distance_squared(p[t[(k + 1) % 3] as usize]);
-        if l > best.0 {
-            best = (l, k);
-        }
-    }
-    best
-}
-
-/// How many triangles the refinement to `spacing` makes (without making them): a triangle whose longest edge
-/// exceeds the spacing becomes the refinements of its two halves, whose shapes depend only on its own.
-fn leaves(positions: &[DVec3], triangles: &[[u32; 3]], spacing: f64) -> usize {
-    let h2 = spacing * spacing;
-    let mut total = 0usize;
-    let mut stack: Vec<[DVec3; 3]> = Vec::new();
-    for t in triangles {
-        let [a, b, c] = t.map(|v| positions[v as usize]);
-        if longest(positions, *t).0 <= h2 {
-            total += 1;
-            continue;
-        }
-        stack.push([a, b, c]);
-        while let Some(q) = stack.pop() {
-            let l = [0, 1, 2].map(|k| q[k].distance_squared(q[(k + 1) % 3]));
-            let k = (0..3).fold(0, |b, k| if l[k] > l[b] { k } else { b });
-            if l[k] <= h2 {
-                total += 1;
-                if total > MAX_TRIANGLES * 4 {
-                    return total;
-                }
-                continue;
-            }
-            let (a, b, c) = (q[k], q[(k + 1) % 3], q[(k + 2) % 3]);
-            let m = 0.5 * (a + b);
-            stack.push([a, m, c]);
-            stack.push([m, b, c]);
-        }
-    }
-    total
-}
-
-/// Longest-edge bisection of every triangle to `spacing` (see [`SampleMesh`]); `areas` are the input
-/// triangles' areas (a triangle left whole keeps its own).
-fn refine(positions: &[DVec3], triangles: &[[u32; 3]], areas: &[f64], spacing: f64) -> SampleMesh {
-    let h2 = spacing * spacing;
-    let mut out = SampleMesh {
-        positions: positions.to_vec(),
-        triangles: Vec::with_capacity(triangles.len()),
-        parent: Vec::with_capacity(triangles.len()),
-        areas: Vec::with_capacity(triangles.len()),
-        spacing,
-        split: 0,
-    };
-    let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut stack: Vec<[u32; 3]> = Vec::new();
-    for (f, &t) in triangles.iter().enumerate() {
-        if longest(positions, t).0 <= h2 {
-            out.triangles.push(t);
-            out.parent.push(f as u32);
-            out.areas.push(areas[f]);
-            continue;
-        }
-        out.split += 1;
-        stack.push(t);
-        while let Some(q) = stack.pop() {
-            let (l, k) = longest(&out.positions, q);
-            if l <= h2 {
-                let [a, b, c] = q.map(|v| out.positions[v as usize]);
-                out.triangles.push(q);
-                out.parent.push(f as u32);
-                out.areas.push(0.5 * (b - a).cross(c - a).length());
-                continue;
-            }
-            let (a, b, c) = (q[k], q[(k + 1) % 3], q[(k + 2) % 3]);
-            let key = (a.min(b), a.max(b));
-            let m = *midpoints.entry(key).or_insert_with(|| {
-                out.positions
-                    .push(0.5 * (out.positions[a as usize] + out.positions[b as usize]));
-                (out.positions.len() - 1) as u32
-            });
-            stack.push([m, b, c]);
-            stack.push([a, m, c]);
-        }
-    }
-    out
 }
 
 /// Points on the surface at which coverage is measured, with area weights summing to the surface area: every
@@ -253,41 +181,5 @@ impl SamplePoints {
             }
         }
         self.total = self.weights.iter().fold(0.0, |a, w| a + w);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bisection_is_conforming_and_keeps_the_area() {
-        // Two slivers sharing their long diagonal, 1 x 0.01: the shared edge is split alike from both sides.
-        let p = vec![
-            DVec3::ZERO,
-            DVec3::new(1.0, 0.0, 0.0),
-            DVec3::new(1.0, 0.01, 0.0),
-            DVec3::new(0.0, 0.01, 0.0),
-        ];
-        let t = vec![[0, 1, 2], [0, 2, 3]];
-        let s = refine(&p, &t, &[0.005, 0.005], 0.05);
-        assert_eq!(s.split, 2);
-        assert_eq!(s.triangles.len(), leaves(&p, &t, 0.05));
-        let area: f64 = s.areas.iter().sum();
-        assert!((area - 0.01).abs() < 1e-15);
-        // Conforming: every interior edge has two triangles, in opposite directions.
-        let mut count: HashMap<(u32, u32), i32> = HashMap::new();
-        for q in &s.triangles {
-            for k in 0..3 {
-                let (a, b) = (q[k], q[(k + 1) % 3]);
-                *count.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
-            }
-            let [a, b, c] = q.map(|v| s.positions[v as usize]);
-            assert!(a.distance(b).max(b.distance(c)).max(c.distance(a)) <= 0.05);
-            assert!((b - a).cross(c - a).z > 0.0, "orientation kept");
-        }
-        let boundary = count.values().filter(|&&c| c != 0).count();
-        // The boundary: 1 / 0.05 = 20 pieces on each long side (dyadic: 32), one on each short side.
-        assert_eq!(boundary, 2 * 32 + 2);
     }
 }

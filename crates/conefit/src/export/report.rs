@@ -28,6 +28,8 @@ pub struct SurfaceReport {
     /// those whose side stays ambiguous (see `conefit info`).
     pub reversed_faces: Vec<usize>,
     pub ambiguous_faces: Vec<usize>,
+    /// For a mesh: how its long triangles were split before the curvature estimate (null when none was).
+    pub refined: Option<crate::surface::refine::RefineReport>,
 }
 
 #[derive(Serialize)]
@@ -192,6 +194,7 @@ impl<'a> Report<'a> {
                     .as_ref()
                     .map(|w| w.ambiguous_faces.clone())
                     .unwrap_or_default(),
+                refined: info.refined,
             },
             tool: FitToolReport {
                 cone: ToolReport::new(cone),

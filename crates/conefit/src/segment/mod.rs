@@ -351,7 +351,12 @@ mod tests {
                 }
             }
         }
-        let s = Surface::from_triangles(&p, &t, &SurfaceOptions::default()).unwrap();
+        // The triangles as given (not split where long): the test picks faces by index.
+        let options = SurfaceOptions {
+            max_edge: 0.0,
+            ..Default::default()
+        };
+        let s = Surface::from_triangles(&p, &t, &options).unwrap();
         assert_eq!(s.topology.components, 1);
         let mut vsa = Vsa::new(&s);
         vsa.seed_components();

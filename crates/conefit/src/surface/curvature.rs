@@ -2,10 +2,14 @@
 //! them (the paper leaves the estimator open; algorithm-notes.md asks for an accurate, smooth one).
 //!
 //! At every vertex a quartic jet z = f(x, y) (cubic or quadratic where the neighbourhood is too small) is
-//! fitted by least squares to its k-ring neighbourhood (at least two rings and [`MIN_POINTS`] points; Cazals &
-//! Pouget, "Estimating differential quantities using polynomial fitting of osculating jets", 2003) in the frame
-//! of the mean face normal, and once more in the frame of the fitted normal where the two differ much. The
-//! principal curvatures come from the jet's first and second fundamental forms at the vertex. The vertex keeps the fitted unit normal and its curvature tensor k1 d1 d1^T + k2 d2 d2^T; queries
+//! fitted by least squares to a neighbourhood sized by distance (Cazals & Pouget, "Estimating differential
+//! quantities using polynomial fitting of osculating jets", 2003), in the frame of the mean face normal and once
+//! more in the frame of the fitted normal where the two differ much. The neighbourhood is the ball of the
+//! surface around the vertex of a radius that averages out noise of the size of the fitting tolerance
+//! ([`radius_for_noise`]), grown until it holds [`MIN_POINTS`] vertices: not k rings, which on long or uneven
+//! triangles reach far along one direction and hardly at all across it. The principal curvatures come from the
+//! jet's first and second fundamental forms at the vertex. The vertex keeps the fitted unit normal and its
+//! curvature tensor k1 d1 d1^T + k2 d2 d2^T; queries
 //! interpolate both over the triangle (see [`crate::surface::Surface::footpoint`]), so normals and curvatures
 //! are continuous across edges.
 //!
@@ -16,8 +20,8 @@ use super::topology::Topology;
 use crate::geom::{orthonormal_basis, DVec3, Sym3};
 use rayon::prelude::*;
 
-/// Neighbourhoods grow ring by ring until they hold at least this many vertices (quartic jets have 15 unknowns;
-/// on a regular mesh three rings hold 37 vertices) ...
+/// The first neighbourhood of a vertex grows ring by ring until it holds at least this many vertices (quartic
+/// jets have 15 unknowns; on a regular mesh three rings hold 37 vertices), and a ball until it does ...
 pub const MIN_POINTS: usize = 30;
 /// ... but never beyond this many rings, nor beyond this many points (a vertex shared by thousands of triangles,
 /// the centre of a fan-triangulated polygon or a pole, would otherwise make every neighbour gather them all; a
@@ -25,6 +29,48 @@ pub const MIN_POINTS: usize = 30;
 pub const MAX_RINGS: usize = 5;
 /// See [`MAX_RINGS`].
 pub const MAX_NEIGHBOURHOOD: usize = 512;
+/// ... by this factor at a time.
+const GROWTH: f64 = 1.5;
+/// The noise-averaging ball ([`radius_for_noise`]) is used where it is more than this many times larger than
+/// the smallest ball of [`MIN_POINTS`] ...
+const ENLARGE: f64 = 1.25;
+/// ... and at most this fraction of the radius of curvature found in the smallest ball (so that a quadratic
+/// still fits the surface: its curvature is then off by a few percent at most).
+const CURVED: f64 = 0.25;
+/// A jet is fitted to at most this many of the neighbourhood's points (evenly thinned, in the order they were
+/// reached); the neighbourhood itself is gathered up to [`MAX_GATHER`] points and [`MAX_VISITS`] triangle
+/// corners, so that a vertex shared by thousands of triangles (the centre of a fan-triangulated polygon, a pole)
+/// costs its neighbours a bounded time.
+pub const MAX_FIT: usize = 160;
+/// See [`MAX_FIT`].
+pub const MAX_GATHER: usize = 1024;
+/// See [`MAX_FIT`].
+pub const MAX_VISITS: usize = 16_384;
+/// The neighbourhood radius that averages out noise of amplitude `noise` (both relative to the longest side) is
+/// sqrt(noise / NOISE_CURVATURE): twice sqrt(noise), 0.045 for the default tolerance. A least-squares quadratic
+/// over a ball of radius r through points off the surface by up to e has curvature errors of order
+/// e / (r^2 sqrt(n)) for n points. Measured on a cylinder of radius 1/3 meshed with 40,000 vertices, each moved
+/// off it at random by up to a fifth of the default tolerance: the curvature along the rulings, which the
+/// integral curves of a tapered tool follow, is within +-0.035 (5-95%) of zero at this radius, below the
+/// flatness a line of 0.2 can tell apart ([`crate::lines::flat_curvature`]: 0.05), and the curves are as many as on
+/// the clean mesh; at four times (twice the radius) it is +-0.16 and no curve is straight.
+pub const NOISE_CURVATURE: f64 = 0.25;
+/// The ball that averages out noise whose residuals off the smallest ball's quartic have the root mean square
+/// e has the radius sqrt(e / NOISE_RESIDUAL) (at most [`radius_for_noise`]): 0.045 for points off the surface
+/// by up to a fifth of the default tolerance (e = 5.8e-5), 2e-4 (no larger ball) for a clean mesh, whose
+/// residuals are the quartic's truncation only.
+const NOISE_RESIDUAL: f64 = 0.0286;
+
+/// The radius of the curvature neighbourhoods (internal units) for noise of amplitude `noise` (internal units):
+/// see [`NOISE_CURVATURE`]; zero for no noise (the neighbourhoods are then the smallest balls that hold
+/// [`MIN_POINTS`] vertices).
+pub fn radius_for_noise(noise: f64) -> f64 {
+    if noise > 0.0 {
+        (noise / NOISE_CURVATURE).sqrt()
+    } else {
+        0.0
+    }
+}
 /// Neighbourhoods of at least this many points get a quartic jet (curvature error O(h^3) instead of the cubic's
 /// O(h^2)); at least 14 a cubic, at least 7 a quadratic.
 const QUARTIC_POINTS: usize = 28;
@@ -47,8 +93,9 @@ pub struct VertexGeometry {
 }
 
 impl VertexGeometry {
-    /// Jets at every vertex, in parallel.
-    pub fn estimate(mesh: &Mesh, topo: &Topology, face_normals: &[DVec3]) -> Self {
+    /// Jets at every vertex, in parallel, each fitted to the mesh vertices within `radius` of it (connected to it
+    /// within that ball), or within the smallest larger ball that holds [`MIN_POINTS`] of them.
+    pub fn estimate(mesh: &Mesh, topo: &Topology, face_normals: &[DVec3], radius: f64) -> Self {
         let nv = mesh.positions.len();
         let results: Vec<(DVec3, Sym3, [f64; 2])> = (0..nv as u32)
             .into_par_iter()
@@ -59,8 +106,9 @@ impl VertexGeometry {
                     ring: Vec::new(),
                     next: Vec::new(),
                     points: Vec::new(),
+                    fit: Vec::new(),
                 },
-                |s, v| vertex_jet(mesh, topo, face_normals, v, s),
+                |s, v| vertex_jet(mesh, topo, face_normals, radius, v, s),
             )
             .collect();
         let mut g = VertexGeometry {
@@ -91,7 +139,7 @@ impl VertexGeometry {
         exact: &super::exact::ExactGeometry,
         scale: f64,
     ) -> Self {
-        let jets = Self::estimate(mesh, topo, face_normals);
+        let jets = Self::estimate(mesh, topo, face_normals, 0.0);
         let nv = mesh.positions.len();
         let mut g = VertexGeometry {
             normals: Vec::with_capacity(nv),
@@ -128,10 +176,11 @@ struct Scratch {
     ring: Vec<u32>,
     next: Vec<u32>,
     points: Vec<DVec3>,
+    fit: Vec<DVec3>,
 }
 
 /// The k-ring neighbourhood of `v` (including `v`) into `s.points`, cut at [`MAX_NEIGHBOURHOOD`] points.
-fn gather(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
+fn gather_rings(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
     s.generation = s.generation.wrapping_add(1);
     if s.generation == 0 {
         s.stamp.fill(0);
@@ -166,10 +215,80 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
     }
 }
 
+/// The neighbourhood of `v` into `s.points` (`v` first): the vertices within `radius` of it that are connected
+/// to it through vertices within `radius` (a ball of the surface, not of space: the other side of a thin wall
+/// stays out), the ball growing by [`GROWTH`] until it holds [`MIN_POINTS`] or the whole connected piece.
+fn gather(mesh: &Mesh, topo: &Topology, v: u32, radius: f64, s: &mut Scratch) {
+    let origin = mesh.positions[v as usize];
+    // Start from the nearest neighbour's distance if no radius is asked for.
+    let mut r = radius;
+    if !(r > 0.0) {
+        r = topo
+            .faces_of(v)
+            .iter()
+            .flat_map(|&f| mesh.triangles[f as usize])
+            .filter(|&w| w != v)
+            .map(|w| mesh.positions[w as usize].distance(origin))
+            .fold(f64::INFINITY, f64::min);
+        if !r.is_finite() || !(r > 0.0) {
+            r = 1.0;
+        }
+    }
+    loop {
+        s.generation = s.generation.wrapping_add(1);
+        if s.generation == 0 {
+            s.stamp.fill(0);
+            s.generation = 1;
+        }
+        let generation = s.generation;
+        s.points.clear();
+        s.ring.clear();
+        s.ring.push(v);
+        s.stamp[v as usize] = generation;
+        s.points.push(origin);
+        let r2 = r * r;
+        let mut beyond = false;
+        let mut visits = 0usize;
+        'rings: while !s.ring.is_empty() {
+            s.next.clear();
+            for &u in &s.ring {
+                for &f in topo.faces_of(u) {
+                    visits += 3;
+                    for &w in &mesh.triangles[f as usize] {
+                        if s.stamp[w as usize] == generation {
+                            continue;
+                        }
+                        s.stamp[w as usize] = generation;
+                        let p = mesh.positions[w as usize];
+                        if p.distance_squared(origin) > r2 {
+                            beyond = true;
+                            continue;
+                        }
+                        s.next.push(w);
+                        s.points.push(p);
+                        if s.points.len() >= MAX_GATHER {
+                            break 'rings;
+                        }
+                    }
+                    if visits >= MAX_VISITS {
+                        break 'rings;
+                    }
+                }
+            }
+            std::mem::swap(&mut s.ring, &mut s.next);
+        }
+        if s.points.len() >= MIN_POINTS || !beyond || visits >= MAX_VISITS || s.points.len() >= MAX_GATHER {
+            return;
+        }
+        r *= GROWTH;
+    }
+}
+
 fn vertex_jet(
     mesh: &Mesh,
     topo: &Topology,
     face_normals: &[DVec3],
+    radius: f64,
     v: u32,
     s: &mut Scratch,
 ) -> (DVec3, Sym3, [f64; 2]) {
@@ -179,18 +298,43 @@ fn vertex_jet(
         n0 = faces.first().map_or(DVec3::Z, |&f| face_normals[f as usize]);
     }
     let n0 = n0.normalize_or(DVec3::Z);
-    gather(mesh, topo, v, s);
+    // First a quartic over the k-ring neighbourhood: accurate where the mesh is clean.
+    gather_rings(mesh, topo, v, s);
     let origin = mesh.positions[v as usize];
-    let Some(j) = Jet::fit(&s.points, origin, n0) else {
+    let Some(j) = Jet::fit(&s.points, origin, n0, 4) else {
         return (n0, Sym3::default(), [0.0, 0.0]);
     };
     // Refit in the frame of the fitted normal: the vertical residuals are then close to the normal distances.
     let n1 = j.normal();
-    let j = if n1.dot(n0) < REFIT_COS {
-        Jet::fit(&s.points, origin, n1).unwrap_or(j)
+    let mut j = if n1.dot(n0) < REFIT_COS {
+        Jet::fit(&s.points, origin, n1, 4).unwrap_or(j)
     } else {
         j
     };
+    // Then, where the quartic's residuals show noise, a quadratic over a ball that averages it out (at most
+    // `radius`), shrunk (at most twice) to a fraction of the radius of curvature that the quadratic finds, so that
+    // a quadratic still fits the surface. On a clean mesh the residuals are tiny and the quartic stays.
+    let r0 = s.points.iter().map(|p| p.distance(origin)).fold(0.0, f64::max);
+    let mut r = radius.min((j.rms / NOISE_RESIDUAL).sqrt());
+    for _ in 0..3 {
+        if !(r > ENLARGE * r0) {
+            break;
+        }
+        gather(mesh, topo, v, r, s);
+        s.fit.clear();
+        let stride = s.points.len().div_ceil(MAX_FIT).max(1);
+        s.fit.extend(s.points.iter().step_by(stride));
+        let Some(q) = Jet::fit(&s.fit, origin, j.normal(), 2) else {
+            break;
+        };
+        let (_, k1, _, k2, _) = q.principal();
+        let fits = CURVED / k1.abs().max(k2.abs()).max(1e-300);
+        j = q;
+        if r <= fits {
+            break;
+        }
+        r = fits;
+    }
     let (n, k1, d1, k2, d2) = j.principal();
     (n, Sym3::from_principal(k1, d1, k2, d2), [k1, k2])
 }
@@ -206,11 +350,13 @@ struct Jet {
     fxx: f64,
     fxy: f64,
     fyy: f64,
+    /// The root mean square of the fit's residuals (heights off the jet), unscaled.
+    rms: f64,
 }
 
 impl Jet {
     /// Least-squares fit of a quartic (with fewer points a cubic or quadratic) to `points`.
-    fn fit(points: &[DVec3], origin: DVec3, n: DVec3) -> Option<Jet> {
+    fn fit(points: &[DVec3], origin: DVec3, n: DVec3, max_degree: usize) -> Option<Jet> {
         let (t1, t2) = orthonormal_basis(n);
         let radius = points
             .iter()
@@ -228,7 +374,7 @@ impl Jet {
             (d.dot(t1), d.dot(t2), d.dot(n))
         };
         // Coefficients of 1, x, y, x^2, xy, y^2 (then the cubic and quartic monomials) in scaled coordinates.
-        let c: [f64; 6] = if points.len() >= QUARTIC_POINTS {
+        let (c, rss): ([f64; 6], f64) = if points.len() >= QUARTIC_POINTS && max_degree >= 4 {
             let c = least_squares::<15>(points.iter().map(|p| {
                 let (x, y, z) = local(p);
                 let (x2, y2) = (x * x, y * y);
@@ -253,8 +399,8 @@ impl Jet {
                     z,
                 )
             }))?;
-            [c[0], c[1], c[2], c[3], c[4], c[5]]
-        } else if points.len() >= CUBIC_POINTS {
+            ([c.0[0], c.0[1], c.0[2], c.0[3], c.0[4], c.0[5]], c.1)
+        } else if points.len() >= CUBIC_POINTS && max_degree >= 3 {
             let c = least_squares::<10>(points.iter().map(|p| {
                 let (x, y, z) = local(p);
                 (
@@ -273,7 +419,7 @@ impl Jet {
                     z,
                 )
             }))?;
-            [c[0], c[1], c[2], c[3], c[4], c[5]]
+            ([c.0[0], c.0[1], c.0[2], c.0[3], c.0[4], c.0[5]], c.1)
         } else if points.len() >= QUADRATIC_POINTS {
             least_squares::<6>(points.iter().map(|p| {
                 let (x, y, z) = local(p);
@@ -292,6 +438,7 @@ impl Jet {
             fxx: 2.0 * c[3] * inv,
             fxy: c[4] * inv,
             fyy: 2.0 * c[5] * inv,
+            rms: (rss / points.len() as f64).sqrt() * radius,
         })
     }
 
@@ -335,10 +482,11 @@ impl Jet {
 }
 
 /// Solves the least-squares problem sum (a_i . c - b_i)^2 -> min by the normal equations and Cholesky.
-fn least_squares<const N: usize>(rows: impl Iterator<Item = ([f64; N], f64)>) -> Option<[f64; N]> {
+/// The least-squares coefficients and the residual sum of squares (a second pass over the rows).
+fn least_squares<const N: usize>(rows: impl Iterator<Item = ([f64; N], f64)> + Clone) -> Option<([f64; N], f64)> {
     let mut m = [[0.0f64; N]; N];
     let mut rhs = [0.0f64; N];
-    for (a, b) in rows {
+    for (a, b) in rows.clone() {
         for i in 0..N {
             for j in 0..=i {
                 m[i][j] += a[i] * a[j];
@@ -383,7 +531,13 @@ fn least_squares<const N: usize>(rows: impl Iterator<Item = ([f64; N], f64)>) ->
         }
         y[i] /= m[i][i];
     }
-    Some(y)
+    let rss = rows
+        .map(|(a, b)| {
+            let e = b - a.iter().zip(&y).map(|(p, q)| p * q).sum::<f64>();
+            e * e
+        })
+        .sum();
+    Some((y, rss))
 }
 
 #[cfg(test)]
@@ -396,7 +550,7 @@ mod tests {
             .map(|i| ((i as f64 * 0.37).sin(), (i as f64 * 0.91).cos()))
             .collect();
         let truth = [0.1, -0.2, 0.3, 0.5, -0.7, 1.1];
-        let c = least_squares::<6>(pts.iter().map(|&(x, y)| {
+        let (c, rss) = least_squares::<6>(pts.iter().map(|&(x, y)| {
             let a = [1.0, x, y, x * x, x * y, y * y];
             (a, a.iter().zip(&truth).map(|(p, q)| p * q).sum())
         }))
@@ -404,6 +558,7 @@ mod tests {
         for (a, b) in c.iter().zip(&truth) {
             assert!((a - b).abs() < 1e-9, "{c:?}");
         }
+        assert!(rss < 1e-12, "an exact fit leaves no residual ({rss})");
     }
 
     #[test]
@@ -417,7 +572,7 @@ mod tests {
                 pts.push(rot * DVec3::new(x, y, x * x - 0.5 * y * y));
             }
         }
-        let j = Jet::fit(&pts, DVec3::ZERO, rot * DVec3::Z).unwrap();
+        let j = Jet::fit(&pts, DVec3::ZERO, rot * DVec3::Z, 4).unwrap();
         let (n, k1, d1, k2, d2) = j.principal();
         assert!((n - rot * DVec3::Z).length() < 1e-9);
         assert!((k1 + 1.0).abs() < 1e-6 && (k2 - 2.0).abs() < 1e-6, "{k1} {k2}");

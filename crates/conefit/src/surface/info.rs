@@ -31,6 +31,8 @@ pub struct SurfaceInfo {
     pub cleaning: CleanReport,
     /// For a CAD model: how its faces were sewn into one mesh and oriented.
     pub sewing: Option<super::sew::SewReport>,
+    /// For a mesh: how its long triangles were split before the curvature estimate ([`super::refine`]).
+    pub refined: Option<super::refine::RefineReport>,
     pub warnings: Vec<String>,
     /// For a CAD model: every face of the file, and which of them the surface is made of.
     pub faces: Vec<FaceInfo>,
@@ -105,6 +107,7 @@ impl SurfaceInfo {
             flipped: s.source.flipped,
             cleaning: s.source.clean.clone(),
             sewing: s.source.sewing.clone(),
+            refined: s.source.refine,
             warnings: s.source.warnings.clone(),
             faces: faces(s),
         }

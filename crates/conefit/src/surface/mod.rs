@@ -15,6 +15,7 @@ pub mod mesh;
 pub mod nurbs;
 pub mod orientation;
 pub mod read;
+pub mod refine;
 pub mod sew;
 pub mod sign;
 pub mod topology;
@@ -50,6 +51,13 @@ pub struct SurfaceOptions {
     /// For a CAD model: the chord error of the tessellation, relative to the longest side of the faces'
     /// control-point bounding box ([`exact::CHORD`] by default).
     pub chord: f64,
+    /// For a mesh: triangles with a longer edge are split before curvature and integration ([`refine`]),
+    /// relative to the longest side of the bounding box ([`refine::MAX_EDGE`] by default; 0: never).
+    pub max_edge: f64,
+    /// The amplitude of noise in a mesh that the curvature estimate averages out, relative to the longest side
+    /// of the bounding box: the neighbourhood of every jet is sized from it ([`curvature::radius_for_noise`];
+    /// by default the default fitting tolerance, [`crate::DEFAULT_TOLERANCE`]).
+    pub noise: f64,
 }
 
 impl Default for SurfaceOptions {
@@ -59,6 +67,8 @@ impl Default for SurfaceOptions {
             weld_tolerance: mesh::WELD_TOLERANCE,
             faces: None,
             chord: exact::CHORD,
+            max_edge: refine::MAX_EDGE,
+            noise: crate::DEFAULT_TOLERANCE,
         }
     }
 }
@@ -134,6 +144,8 @@ pub struct Source {
     pub clean: CleanReport,
     /// A CAD model: how its faces were sewn and oriented.
     pub sewing: Option<sew::SewReport>,
+    /// A mesh: how its long triangles were split before the curvature estimate ([`refine`]).
+    pub refine: Option<refine::RefineReport>,
     pub warnings: Vec<String>,
     pub flipped: bool,
 }
@@ -193,6 +205,49 @@ impl Footpoint {
             None => self.normal,
         }
     }
+}
+
+/// Splits the triangles of a mesh surface (internal units) with an edge longer than `max_edge` ([`refine`]),
+/// so that curvature and integration see well-shaped neighbourhoods; `scale` turns lengths to model units. Also
+/// a warning when the cap on triangles made the edges allowed longer.
+fn refine_long_triangles(mesh: &mut Mesh, max_edge: f64, scale: f64) -> (Option<refine::RefineReport>, Vec<String>) {
+    let longest = refine::longest_edge(&mesh.positions, &mesh.triangles);
+    if !(max_edge > 0.0) || longest <= max_edge {
+        return (None, Vec::new());
+    }
+    let n = mesh.triangles.len();
+    let limit = refine::MAX_TRIANGLES.max(2 * n);
+    let spacing = refine::spacing_within(&mesh.positions, &mesh.triangles, max_edge, limit);
+    let mut warnings = Vec::new();
+    if spacing > max_edge {
+        warnings.push(format!(
+            "long triangles refined only to edges of {:.4e} (not {:.4e}): {} triangles at most",
+            spacing * scale,
+            max_edge * scale,
+            limit
+        ));
+    }
+    // Area-weighted vertex normals of the input, for the midpoints on the surface the chords stand for.
+    let mut normals = vec![DVec3::ZERO; mesh.positions.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        let n = (b - a).cross(c - a);
+        for &v in t {
+            normals[v as usize] += n;
+        }
+    }
+    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+    let b = refine::bisect_curved(&mesh.positions, &mesh.triangles, spacing, Some(&normals));
+    let report = refine::RefineReport {
+        split: b.split,
+        triangles_before: n,
+        triangles_after: b.triangles.len(),
+        max_edge: spacing * scale,
+        longest_input_edge: longest * scale,
+    };
+    mesh.positions = b.positions;
+    mesh.triangles = b.triangles;
+    (Some(report), warnings)
 }
 
 /// Which boundary vertices have a triangle not around them within `gap` (an unstitched seam runs there), in
@@ -321,6 +376,10 @@ impl Surface {
                 .iter_mut()
                 .for_each(|ex| ex.face_against.iter_mut().for_each(|a| *a = !*a));
         }
+        let (refined, mut warnings) = match exact {
+            None => refine_long_triangles(&mut mesh, options.max_edge, scale),
+            Some(_) => (None, Vec::new()),
+        };
         let topology = Topology::build(&mesh);
         let (face_normals, face_areas): (Vec<DVec3>, Vec<f64>) = mesh
             .triangles
@@ -334,17 +393,21 @@ impl Surface {
             .unzip();
         let vertices = match &exact {
             Some(ex) => VertexGeometry::from_exact(&mesh, &topology, &face_normals, ex, normalization.scale),
-            None => VertexGeometry::estimate(&mesh, &topology, &face_normals),
+            None => VertexGeometry::estimate(
+                &mesh,
+                &topology,
+                &face_normals,
+                curvature::radius_for_noise(options.noise),
+            ),
         };
         let bvh = Bvh::build(&mesh.positions, &mesh.triangles);
         let pseudo_normals = sign::PseudoNormals::build(&mesh, &face_normals);
         let weld = options.weld_tolerance * bbox.size().length() / scale;
         let seam_gap = 2.0 * if exact.is_some() { options.chord.max(weld) } else { weld };
         let seam_vertices = seams(&mesh, &topology, &bvh, seam_gap);
-        let warnings = match (&mut sewing, &exact) {
-            (Some(r), Some(ex)) => orientation::assess(r, ex, &topology, &map, &face_areas, scale * scale),
-            _ => Vec::new(),
-        };
+        if let (Some(r), Some(ex)) = (&mut sewing, &exact) {
+            warnings.extend(orientation::assess(r, ex, &topology, &map, &face_areas, scale * scale));
+        }
         Ok(Surface {
             pseudo_normals,
             seam_gap,
@@ -358,6 +421,7 @@ impl Surface {
             source: Source {
                 clean,
                 sewing,
+                refine: refined,
                 warnings,
                 flipped: options.flip,
                 ..Default::default()
