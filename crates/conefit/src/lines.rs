@@ -67,11 +67,12 @@ const PLANAR: f64 = 1e-6;
 /// the two centres of curvature (Remark 1) both give directions; a parabolic point (one k zero) gives two
 /// (Fig. 7), other points four.
 ///
-/// `flat` ([`flat_curvature`]): a principal curvature at most `flat` in size counts as zero: a line of the tool's
-/// length along it stays within the line tolerance of the surface, so the point is parabolic within what can be
-/// told apart. On a developable surface (a hull, a ruled blade) the curvature along the rulings is zero, and an
-/// estimate a little off zero would otherwise end every integral curve: on the elliptic side there is no
-/// direction at all, on the hyperbolic side two pairs open up by sqrt(k2 / k1), degrees off the ruling.
+/// `flat` ([`flat_curvature`]): where the two Hessian entries have the same sign (no direction) but a principal
+/// curvature is at most `flat` in size, that curvature counts as zero: a line of the tool's length along it stays
+/// within the line tolerance of the surface, so the point is parabolic within what can be told apart. On a
+/// developable surface (a hull, a ruled blade) the curvature along the rulings is zero, and an estimate a little
+/// off zero on the elliptic side would otherwise end every integral curve. (Zeroing it on the hyperbolic side
+/// too turns true directions by sqrt(k2 / k1): the general motion's true axes were then missed on 0.1 of it.)
 pub fn admissible_directions(fp: &Footpoint, c: f64, flat: f64) -> Admissible {
     // The frame normal is the smooth normal, turned to the point's side; curvatures follow the turn.
     let (n, mut ka, mut kb) = if !fp.inside {
@@ -79,7 +80,7 @@ pub fn admissible_directions(fp: &Footpoint, c: f64, flat: f64) -> Admissible {
     } else {
         (-fp.normal, -fp.k1, -fp.k2)
     };
-    if ka.abs().min(kb.abs()) <= flat {
+    if ka * kb > 0.0 && ka.abs().min(kb.abs()) <= flat {
         if ka.abs() <= kb.abs() {
             ka = 0.0;
         } else {
