@@ -458,15 +458,11 @@ fn malformed_cad_files_name_the_file_and_line() {
     }
 }
 
-/// The acceptance run: the propeller face with the paper's tool (L, c, w) = (0.2, 0.1, 0.02), normalised.
-#[test]
-fn fit_runs_on_the_propeller_face() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let propeller = data("bladex_propeller_blade_upper.iges");
+/// `conefit fit INPUT` with the paper's tool (L, c, w) = (0.2, 0.1, 0.02), normalised, into `out`: its report.
+fn fit_paper_tool(input: &std::path::Path, out: &std::path::Path) -> serde_json::Value {
     let o = conefit(&[
         "fit",
-        propeller.to_str().unwrap(),
+        input.to_str().unwrap(),
         "--normalized",
         "--length",
         "0.2",
@@ -479,7 +475,16 @@ fn fit_runs_on_the_propeller_face() {
         out.to_str().unwrap(),
     ]);
     ok(&o);
-    let r = json(&out.join("report.json"));
+    json(&out.join("report.json"))
+}
+
+/// The acceptance run: the propeller face with the paper's tool (L, c, w) = (0.2, 0.1, 0.02), normalised.
+#[test]
+fn fit_runs_on_the_propeller_face() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let propeller = data("bladex_propeller_blade_upper.iges");
+    let r = fit_paper_tool(&propeller, &out);
     // Model units (mm) on the way out: the longest side of the face's box is about 103 mm.
     let longest = (0..3)
         .map(|k| r["surface"]["bbox_max"][k].as_f64().unwrap() - r["surface"]["bbox_min"][k].as_f64().unwrap())
@@ -505,22 +510,7 @@ fn fit_runs_on_the_propeller_face() {
     let obj = dir.path().join("propeller.obj");
     conefit::surface::write::write_mesh(&obj, &positions, &surface.mesh.triangles).unwrap();
     let out_obj = dir.path().join("out-obj");
-    let o = conefit(&[
-        "fit",
-        obj.to_str().unwrap(),
-        "--normalized",
-        "--length",
-        "0.2",
-        "--slope",
-        "0.1",
-        "--width",
-        "0.02",
-        "-q",
-        "-o",
-        out_obj.to_str().unwrap(),
-    ]);
-    ok(&o);
-    let m = json(&out_obj.join("report.json"));
+    let m = fit_paper_tool(&obj, &out_obj);
     let (exact, mesh) = (r["coverage"].as_f64().unwrap(), m["coverage"].as_f64().unwrap());
     assert!(exact > 0.03 && mesh > 0.03, "{exact} {mesh}");
     assert!(

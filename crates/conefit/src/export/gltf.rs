@@ -16,6 +16,7 @@
 use super::maps::{error_colour, patch_colour, SurfaceMaps};
 use super::mesh::{axis_surface, patch_envelopes, tool_mesh, AXIS_SAMPLES, TOOL_SEGMENTS};
 use crate::geom::DVec3;
+use crate::surface::topology::VertexFaces;
 use crate::surface::write::{write_atomic, WriteError};
 use crate::surface::Surface;
 use crate::tool::Cone;
@@ -67,24 +68,7 @@ struct Shaded {
 /// corners of a vertex with the same normal share one output vertex. Vertices no triangle uses are dropped.
 fn shade(positions: &[DVec3], triangles: &[[u32; 3]], colours: Option<&[[u8; 4]]>, crease_cos: f64) -> Shaded {
     let n = positions.len();
-    // Triangles around each vertex (CSR, ascending).
-    let mut start = vec![0usize; n + 1];
-    for t in triangles {
-        for &v in t {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for v in 0..n {
-        start[v + 1] += start[v];
-    }
-    let mut fill = start.clone();
-    let mut around = vec![0u32; start[n]];
-    for (f, t) in triangles.iter().enumerate() {
-        for &v in t {
-            around[fill[v as usize]] = f as u32;
-            fill[v as usize] += 1;
-        }
-    }
+    let around = VertexFaces::build(triangles, n);
     let weighted: Vec<DVec3> = triangles
         .iter()
         .map(|t| {
@@ -99,7 +83,7 @@ fn shade(positions: &[DVec3], triangles: &[[u32; 3]], colours: Option<&[[u8; 4]]
     };
     let mut local: Vec<(DVec3, u32)> = Vec::new();
     for v in 0..n {
-        let faces = &around[start[v]..start[v + 1]];
+        let faces = around.of(v as u32);
         if faces.is_empty() {
             continue;
         }

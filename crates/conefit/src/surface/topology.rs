@@ -58,8 +58,7 @@ pub struct Topology {
     /// Number of connected components.
     pub components: usize,
     /// Triangles around each vertex: `vertex_faces[vertex_face_start[v]..vertex_face_start[v + 1]]`.
-    pub vertex_face_start: Vec<u32>,
-    pub vertex_faces: Vec<u32>,
+    pub vertex_faces: VertexFaces,
 }
 
 impl Topology {
@@ -102,7 +101,41 @@ impl Topology {
             }
             face_component.push(label[r]);
         }
-        // Vertex -> faces (CSR).
+        Topology {
+            neighbors,
+            boundary_edges,
+            non_manifold_edges,
+            vertex_on_boundary,
+            face_component,
+            components: components as usize,
+            vertex_faces: VertexFaces::build(tris, nv),
+        }
+    }
+
+    /// The triangles around vertex `v`.
+    #[inline]
+    pub fn faces_of(&self, v: u32) -> &[u32] {
+        self.vertex_faces.of(v)
+    }
+
+    /// Whether edge `k` of triangle `f` is a boundary edge.
+    #[inline]
+    pub fn is_boundary_edge(&self, f: u32, k: usize) -> bool {
+        self.neighbors[f as usize][k] == BOUNDARY
+    }
+}
+
+/// The triangles around every vertex, in ascending order: one table (CSR) for the topology, the sewing of CAD
+/// faces and the glTF shading.
+#[derive(Clone, Debug, Default)]
+pub struct VertexFaces {
+    start: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl VertexFaces {
+    /// The table of `tris` over `nv` vertices.
+    pub fn build(tris: &[[u32; 3]], nv: usize) -> Self {
         let mut start = vec![0u32; nv + 1];
         for t in tris {
             for &v in t {
@@ -113,39 +146,20 @@ impl Topology {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
-        let mut faces = vec![0u32; 3 * n];
+        let mut faces = vec![0u32; 3 * tris.len()];
         for (f, t) in tris.iter().enumerate() {
             for &v in t {
                 faces[fill[v as usize] as usize] = f as u32;
                 fill[v as usize] += 1;
             }
         }
-        Topology {
-            neighbors,
-            boundary_edges,
-            non_manifold_edges,
-            vertex_on_boundary,
-            face_component,
-            components: components as usize,
-            vertex_face_start: start,
-            vertex_faces: faces,
-        }
+        VertexFaces { start, faces }
     }
 
     /// The triangles around vertex `v`.
     #[inline]
-    pub fn faces_of(&self, v: u32) -> &[u32] {
-        let (a, b) = (
-            self.vertex_face_start[v as usize],
-            self.vertex_face_start[v as usize + 1],
-        );
-        &self.vertex_faces[a as usize..b as usize]
-    }
-
-    /// Whether edge `k` of triangle `f` is a boundary edge.
-    #[inline]
-    pub fn is_boundary_edge(&self, f: u32, k: usize) -> bool {
-        self.neighbors[f as usize][k] == BOUNDARY
+    pub fn of(&self, v: u32) -> &[u32] {
+        &self.faces[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
     }
 }
 

@@ -3,39 +3,26 @@
 
 use super::{Edge, TessellatedModel};
 use crate::geom::DVec3;
+use crate::surface::topology::VertexFaces;
 use hashbrown::HashMap;
 use rayon::prelude::*;
 
 /// Half-edges without their reverse: the faces' own boundaries (vertices are not shared between faces, and
 /// every face's tessellation is wound consistently), in order.
 pub(super) fn boundary_edges(tris: &[[u32; 3]], nv: usize) -> Vec<Edge> {
-    // The half-edges leaving every vertex (CSR).
-    let mut start = vec![0u32; nv + 1];
-    for t in tris {
-        for &v in t {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut to = vec![0u32; 3 * tris.len()];
-    for t in tris {
-        for k in 0..3 {
-            let a = t[k] as usize;
-            to[fill[a] as usize] = t[(k + 1) % 3];
-            fill[a] += 1;
-        }
-    }
+    let around = VertexFaces::build(tris, nv);
     tris.par_iter()
         .enumerate()
         .flat_map_iter(|(f, t)| {
-            let (start, to) = (&start, &to);
+            let around = &around;
             (0..3u8).filter_map(move |k| {
                 let (a, b) = (t[k as usize], t[(k as usize + 1) % 3]);
-                let out = &to[start[b as usize] as usize..start[b as usize + 1] as usize];
-                (!out.contains(&a)).then_some((f as u32, k))
+                // The reverse half-edge b -> a: a triangle around b in which a follows b.
+                let reversed = around.of(b).iter().any(|&g| {
+                    let u = tris[g as usize];
+                    (0..3).any(|j| u[j] == b && u[(j + 1) % 3] == a)
+                });
+                (!reversed).then_some((f as u32, k))
             })
         })
         .collect()
