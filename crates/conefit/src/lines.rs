@@ -50,6 +50,18 @@ impl Admissible {
     }
 }
 
+/// The admissible directions of eq. 11 as it stands and those with curvatures below `flat` taken as zero (see
+/// [`admissible_directions`]), the latter left out where they are the same.
+pub fn flat_or_exact(fp: &Footpoint, c: f64, flat: f64) -> [Admissible; 2] {
+    let exact = admissible_directions(fp, c, 0.0);
+    let flattened = admissible_directions(fp, c, flat);
+    if flattened == exact {
+        [exact, Admissible::default()]
+    } else {
+        [exact, flattened]
+    }
+}
+
 /// The size of a normal curvature below which a line of the cone's length along it stays within the line
 /// tolerance of the surface: a curve of curvature k departs from its chord of length L by k L^2 / 8, so
 /// 8 line_tolerance / L^2 (see [`admissible_directions`]).
@@ -67,12 +79,13 @@ const PLANAR: f64 = 1e-6;
 /// the two centres of curvature (Remark 1) both give directions; a parabolic point (one k zero) gives two
 /// (Fig. 7), other points four.
 ///
-/// `flat` ([`flat_curvature`]): where the two Hessian entries have the same sign (no direction) but a principal
-/// curvature is at most `flat` in size, that curvature counts as zero: a line of the tool's length along it stays
-/// within the line tolerance of the surface, so the point is parabolic within what can be told apart. On a
-/// developable surface (a hull, a ruled blade) the curvature along the rulings is zero, and an estimate a little
-/// off zero on the elliptic side would otherwise end every integral curve. (Zeroing it on the hyperbolic side
-/// too turns true directions by sqrt(k2 / k1): the general motion's true axes were then missed on 0.1 of it.)
+/// `flat` ([`flat_curvature`]; 0 for eq. 11 as it stands): a principal curvature at most `flat` in size counts
+/// as zero: a line of the tool's length along it stays within the line tolerance of the surface, so the point is
+/// parabolic within what can be told apart. On a developable surface (a hull, a ruled blade) the curvature along
+/// the rulings is zero, and an estimate a little off it would end every integral curve: on the elliptic side
+/// there is no direction at all, on the hyperbolic side two pairs open up sqrt(k2 / k1) off the ruling. The
+/// integration takes both sets ([`flat_or_exact`]): the directions of eq. 11 as it stands stay available where
+/// they are the true ones (a general motion's envelope).
 pub fn admissible_directions(fp: &Footpoint, c: f64, flat: f64) -> Admissible {
     // The frame normal is the smooth normal, turned to the point's side; curvatures follow the turn.
     let (n, mut ka, mut kb) = if !fp.inside {
@@ -80,7 +93,7 @@ pub fn admissible_directions(fp: &Footpoint, c: f64, flat: f64) -> Admissible {
     } else {
         (-fp.normal, -fp.k1, -fp.k2)
     };
-    if ka * kb > 0.0 && ka.abs().min(kb.abs()) <= flat {
+    if ka.abs().min(kb.abs()) <= flat {
         if ka.abs() <= kb.abs() {
             ka = 0.0;
         } else {
@@ -291,8 +304,8 @@ fn lines_from_seed(surface: &Surface, seed: &Seed, face_region: &[u32], cone: &C
     if fp.on_boundary || !fp.distance.is_finite() {
         return r;
     }
-    let adm = admissible_directions(&fp, cone.slope, flat_curvature(cone, params));
-    for &u0 in adm.dirs() {
+    let sets = flat_or_exact(&fp, cone.slope, flat_curvature(cone, params));
+    for &u0 in sets.iter().flat_map(|a| a.dirs()) {
         r.curves += 1;
         let Some(curve) = trace(surface, seed.point, &fp, u0, cone, params) else {
             continue;
@@ -343,7 +356,11 @@ fn trace(surface: &Surface, start: DVec3, fp0: &Footpoint, u0: DVec3, cone: &Con
             if (sign > 0.0 && fp.distance > hi) || (sign < 0.0 && fp.distance < lo) {
                 break;
             }
-            let Some((v, cos)) = admissible_directions(&fp, c, flat).closest_to(u, c) else {
+            let closest = flat_or_exact(&fp, c, flat)
+                .iter()
+                .filter_map(|a| a.closest_to(u, c))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((v, cos)) = closest else {
                 break;
             };
             if cos < cos_step || v.dot(u0) < cos_turn {

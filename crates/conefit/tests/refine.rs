@@ -66,7 +66,9 @@ fn slivers_are_refined_and_give_the_lines_of_a_clean_mesh() {
     let slivers = surface(cylinder(200, 4, 0.0));
     let r = slivers.source.refine.expect("the slivers are refined");
     assert_eq!((r.split, r.triangles_before), (1194, 1194));
-    assert!(r.longest_input_edge > 0.5 && r.max_edge <= 0.02 * 1.5 + 1e-12, "{r:?}");
+    // Cut to four times the mesh's resolution (the slivers' width, pi / 2 / 199), not much more.
+    let width = std::f64::consts::FRAC_PI_2 / 199.0;
+    assert!(r.longest_input_edge > 0.5 && r.max_edge <= 4.0 * width * 1.001, "{r:?}");
     // The curvature across the rulings is that of the cylinder (1 / radius, in units of the longest side 1.5),
     // along them zero within what a line of the tool's length can tell apart.
     let flat = flat_curvature(&cone(), &Params::default());

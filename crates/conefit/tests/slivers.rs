@@ -74,7 +74,14 @@ fn slivers_and_well_shaped_triangles_give_the_same_coverage() {
     // The band: 0.8 x 0.2 of the unit square, and a little more for the tolerance around its edges.
     assert!((0.155..0.175).contains(&truth), "{truth}");
     for n in [200, 100] {
-        let s = surface(&slivers(n));
+        // The slivers as given (a mesh surface splits them itself before the curvature; here the samples must
+        // cope with them alone).
+        let (p, t) = slivers(n);
+        let as_given = SurfaceOptions {
+            max_edge: 0.0,
+            ..Default::default()
+        };
+        let s = Surface::from_triangles(&p, &t, &as_given).unwrap();
         let samples = SamplePoints::of(&s);
         // Every sample stands for area within the spacing of it: no edge of the sample mesh is longer.
         let mesh = &samples.mesh;

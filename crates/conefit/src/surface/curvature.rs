@@ -2,14 +2,13 @@
 //! them (the paper leaves the estimator open; algorithm-notes.md asks for an accurate, smooth one).
 //!
 //! At every vertex a quartic jet z = f(x, y) (cubic or quadratic where the neighbourhood is too small) is
-//! fitted by least squares to a neighbourhood sized by distance (Cazals & Pouget, "Estimating differential
-//! quantities using polynomial fitting of osculating jets", 2003), in the frame of the mean face normal and once
-//! more in the frame of the fitted normal where the two differ much. The neighbourhood is the ball of the
-//! surface around the vertex of a radius that averages out noise of the size of the fitting tolerance
-//! ([`radius_for_noise`]), grown until it holds [`MIN_POINTS`] vertices: not k rings, which on long or uneven
-//! triangles reach far along one direction and hardly at all across it. The principal curvatures come from the
-//! jet's first and second fundamental forms at the vertex. The vertex keeps the fitted unit normal and its
-//! curvature tensor k1 d1 d1^T + k2 d2 d2^T; queries
+//! fitted by least squares to its k-ring neighbourhood (at least two rings and [`MIN_POINTS`] points; Cazals &
+//! Pouget, "Estimating differential quantities using polynomial fitting of osculating jets", 2003) in the frame
+//! of the mean face normal, and once more in the frame of the fitted normal where the two differ much. Where
+//! the quartic's residuals show noise, a quadratic is fitted instead over a ball of the surface sized by
+//! distance to average it out ([`NOISE_RESIDUAL`], at most [`radius_for_noise`]), and no larger than a quarter
+//! of the radius of curvature. The principal curvatures come from the jet's first and second fundamental forms
+//! at the vertex. The vertex keeps the fitted unit normal and its curvature tensor k1 d1 d1^T + k2 d2 d2^T; queries
 //! interpolate both over the triangle (see [`crate::surface::Surface::footpoint`]), so normals and curvatures
 //! are continuous across edges.
 //!
@@ -55,11 +54,11 @@ pub const MAX_VISITS: usize = 16_384;
 /// flatness a line of 0.2 can tell apart ([`crate::lines::flat_curvature`]: 0.05), and the curves are as many as on
 /// the clean mesh; at four times (twice the radius) it is +-0.16 and no curve is straight.
 pub const NOISE_CURVATURE: f64 = 0.25;
-/// The ball that averages out noise whose residuals off the smallest ball's quartic have the root mean square
-/// e has the radius sqrt(e / NOISE_RESIDUAL) (at most [`radius_for_noise`]): 0.045 for points off the surface
-/// by up to a fifth of the default tolerance (e = 5.8e-5), 2e-4 (no larger ball) for a clean mesh, whose
-/// residuals are the quartic's truncation only.
-const NOISE_RESIDUAL: f64 = 0.0286;
+/// The ball that averages out noise whose residuals off the ring neighbourhood's quartic have the root mean
+/// square e has the radius sqrt(e / NOISE_RESIDUAL), at most [`radius_for_noise`]. Measured: points moved off a
+/// cylinder at random by up to a fifth of the default tolerance leave e = 3.6e-5 to 5e-5 (radius 0.047 to
+/// 0.056, so the whole 0.045); a clean mesh leaves about 1e-11 (radius 3e-5: no larger ball, the quartic stays).
+pub const NOISE_RESIDUAL: f64 = 0.016;
 
 /// The radius of the curvature neighbourhoods (internal units) for noise of amplitude `noise` (internal units):
 /// see [`NOISE_CURVATURE`]; zero for no noise (the neighbourhoods are then the smallest balls that hold

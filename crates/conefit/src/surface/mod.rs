@@ -207,12 +207,17 @@ impl Footpoint {
     }
 }
 
-/// Splits the triangles of a mesh surface (internal units) with an edge longer than `max_edge` ([`refine`]),
+/// Splits the triangles of a mesh surface (internal units) with an edge longer than `max_edge` and than
+/// [`refine::RESOLUTION_MULTIPLE`] times the mesh's own resolution ([`refine`]),
 /// so that curvature and integration see well-shaped neighbourhoods; `scale` turns lengths to model units. Also
 /// a warning when the cap on triangles made the edges allowed longer.
 fn refine_long_triangles(mesh: &mut Mesh, max_edge: f64, scale: f64) -> (Option<refine::RefineReport>, Vec<String>) {
+    if !(max_edge > 0.0) {
+        return (None, Vec::new());
+    }
     let longest = refine::longest_edge(&mesh.positions, &mesh.triangles);
-    if !(max_edge > 0.0) || longest <= max_edge {
+    let max_edge = max_edge.max(refine::RESOLUTION_MULTIPLE * refine::resolution(&mesh.positions, &mesh.triangles));
+    if longest <= max_edge {
         return (None, Vec::new());
     }
     let n = mesh.triangles.len();

@@ -65,6 +65,30 @@ fn longest(p: &[DVec3], t: [u32; 3]) -> (f64, usize) {
     best
 }
 
+/// A mesh's own resolution: the median of its triangles' shortest edges (a sliver's short edge; on a
+/// well-shaped mesh about its edge length).
+pub fn resolution(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+    let mut shortest: Vec<f64> = triangles
+        .iter()
+        .map(|t| {
+            (0..3)
+                .map(|k| positions[t[k] as usize].distance_squared(positions[t[(k + 1) % 3] as usize]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    if shortest.is_empty() {
+        return 0.0;
+    }
+    let mid = shortest.len() / 2;
+    shortest.select_nth_unstable_by(mid, f64::total_cmp);
+    shortest[mid].sqrt()
+}
+
+/// A mesh surface's edges are split only where longer than [`MAX_EDGE`] and than this many times its own
+/// [`resolution`]: a well-shaped mesh, even jittered, is left as it is (on jittered 50,000-triangle meshes of
+/// analytic surfaces the longest edge is at most 3.2 times the median shortest), slivers are cut.
+pub const RESOLUTION_MULTIPLE: f64 = 4.0;
+
 /// The longest edge of the mesh.
 pub fn longest_edge(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
     triangles
