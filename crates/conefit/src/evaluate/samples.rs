@@ -54,7 +54,7 @@ impl SampleMesh {
             spacing = MAX_SPACING;
         }
         let spacing = refine::spacing_within(&mesh.positions, &mesh.triangles, spacing, MAX_TRIANGLES.max(2 * n));
-        let b = refine::bisect(&mesh.positions, &mesh.triangles, spacing);
+        let b = refine::split(&mesh.positions, &mesh.triangles, spacing);
         let areas = b
             .triangles
             .iter()

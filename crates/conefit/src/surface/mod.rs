@@ -232,17 +232,7 @@ fn refine_long_triangles(mesh: &mut Mesh, max_edge: f64, scale: f64) -> (Option<
             limit
         ));
     }
-    // Area-weighted vertex normals of the input, for the midpoints on the surface the chords stand for.
-    let mut normals = vec![DVec3::ZERO; mesh.positions.len()];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-        let n = (b - a).cross(c - a);
-        for &v in t {
-            normals[v as usize] += n;
-        }
-    }
-    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
-    let b = refine::bisect_curved(&mesh.positions, &mesh.triangles, spacing, Some(&normals));
+    let b = refine::split(&mesh.positions, &mesh.triangles, spacing);
     let report = refine::RefineReport {
         split: b.split,
         triangles_before: n,

@@ -21,12 +21,9 @@ pub const MAX_EDGE: f64 = 0.02;
 /// edge allowed grows by sqrt(2) until it fits, with a warning.
 pub const MAX_TRIANGLES: usize = 4_000_000;
 
-/// Normals further apart than this (30 degrees) make an edge a crease: its midpoint stays on it.
-const CREASE_COS: f64 = 0.866;
-
 /// A refined mesh.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Bisection {
+pub struct Refined {
     /// The input's vertices first (unchanged), then the new midpoints.
     pub positions: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
@@ -185,26 +182,9 @@ pub fn spacing_within(positions: &[DVec3], triangles: &[[u32; 3]], mut spacing: 
 
 /// Refinement of every triangle until no edge exceeds `spacing`: every edge longer is split at its midpoint,
 /// and the pieces again (see [`children`] and the module documentation); orientation is kept.
-pub fn bisect(positions: &[DVec3], triangles: &[[u32; 3]], spacing: f64) -> Bisection {
-    bisect_curved(positions, triangles, spacing, None)
-}
-
-/// Like [`bisect`]; with `normals` (unit, one per input vertex) every new vertex is put on the curve through
-/// the edge's ends with those normals instead of on the straight edge: the midpoint moves along the mean
-/// normal by (b - a).(n_b - n_a) / 8 (for a circle of radius R through a and b that is the sagitta
-/// |b - a|^2 / (8 R): the midpoint lands on the circle), and gets the mean normal. Across a crease (normals more
-/// than 30 degrees apart) it stays on the edge. Used for the surface itself: a long edge of a coarse or sliver
-/// mesh is a chord of the surface it stands for, and the jets of Sec. 4.3 should see the surface, not the
-/// chords.
-pub fn bisect_curved(
-    positions: &[DVec3],
-    triangles: &[[u32; 3]],
-    spacing: f64,
-    normals: Option<&[DVec3]>,
-) -> Bisection {
+pub fn split(positions: &[DVec3], triangles: &[[u32; 3]], spacing: f64) -> Refined {
     let h2 = spacing * spacing;
-    let mut vertex_normals: Vec<DVec3> = normals.map(|n| n.to_vec()).unwrap_or_default();
-    let mut out = Bisection {
+    let mut out = Refined {
         positions: positions.to_vec(),
         triangles: Vec::with_capacity(triangles.len()),
         parent: Vec::with_capacity(triangles.len()),
@@ -232,17 +212,7 @@ pub fn bisect_curved(
                 }
                 let (a, b) = (t[k], t[(k + 1) % 3]);
                 *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    let mut p = mq[k];
-                    if !vertex_normals.is_empty() {
-                        let (na, nb) = (vertex_normals[a as usize], vertex_normals[b as usize]);
-                        let n = (na + nb).normalize_or_zero();
-                        if na.dot(nb) >= CREASE_COS {
-                            let (pa, pb) = (out.positions[a as usize], out.positions[b as usize]);
-                            p += 0.125 * (pb - pa).dot(nb - na) * n;
-                        }
-                        vertex_normals.push(n);
-                    }
-                    out.positions.push(p);
+                    out.positions.push(mq[k]);
                     (out.positions.len() - 1) as u32
                 })
             });
@@ -269,7 +239,7 @@ mod tests {
             DVec3::new(0.0, 0.01, 0.0),
         ];
         let t = vec![[0, 1, 2], [0, 2, 3]];
-        let s = bisect(&p, &t, 0.05);
+        let s = split(&p, &t, 0.05);
         assert_eq!(s.split, 2);
         assert_eq!(s.triangles.len(), count(&p, &t, 0.05, usize::MAX));
         let area: f64 = s
@@ -309,7 +279,7 @@ mod tests {
             DVec3::new(0.0, 0.0, 1.0),
         ];
         let t = vec![[0, 1, 2], [0, 2, 3]];
-        let b = bisect(&p, &t, 0.01);
+        let b = split(&p, &t, 0.01);
         assert_eq!(b.triangles.len(), 2 * 3usize.pow(7));
         assert_eq!(b.triangles.len(), count(&p, &t, 0.01, usize::MAX));
         assert!(longest_edge(&b.positions, &b.triangles) <= 0.01);
