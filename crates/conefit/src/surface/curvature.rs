@@ -105,6 +105,7 @@ impl VertexGeometry {
                     ring: Vec::new(),
                     next: Vec::new(),
                     points: Vec::new(),
+                    members: Vec::new(),
                     fit: Vec::new(),
                 },
                 |s, v| vertex_jet(mesh, topo, face_normals, radius, v, s),
@@ -169,12 +170,22 @@ impl VertexGeometry {
     }
 }
 
+/// A triangle's corners in ascending order: the neighbourhoods are walked the same way whatever the winding
+/// (a capped neighbourhood keeps the same points under --flip).
+#[inline]
+fn corners(mut t: [u32; 3]) -> [u32; 3] {
+    t.sort_unstable();
+    t
+}
+
 struct Scratch {
     stamp: Vec<u32>,
     generation: u32,
     ring: Vec<u32>,
     next: Vec<u32>,
     points: Vec<DVec3>,
+    /// The vertices of a ball's `points` (same order).
+    members: Vec<u32>,
     fit: Vec<DVec3>,
 }
 
@@ -195,7 +206,7 @@ fn gather_rings(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
         s.next.clear();
         for &u in &s.ring {
             for &f in topo.faces_of(u) {
-                for &w in &mesh.triangles[f as usize] {
+                for w in corners(mesh.triangles[f as usize]) {
                     if s.stamp[w as usize] != generation {
                         s.stamp[w as usize] = generation;
                         s.next.push(w);
@@ -241,10 +252,12 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, radius: f64, s: &mut Scratch) {
         }
         let generation = s.generation;
         s.points.clear();
+        s.members.clear();
         s.ring.clear();
         s.ring.push(v);
         s.stamp[v as usize] = generation;
         s.points.push(origin);
+        s.members.push(v);
         let r2 = r * r;
         let mut beyond = false;
         let mut visits = 0usize;
@@ -253,7 +266,7 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, radius: f64, s: &mut Scratch) {
             for &u in &s.ring {
                 for &f in topo.faces_of(u) {
                     visits += 3;
-                    for &w in &mesh.triangles[f as usize] {
+                    for w in corners(mesh.triangles[f as usize]) {
                         if s.stamp[w as usize] == generation {
                             continue;
                         }
@@ -265,6 +278,7 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, radius: f64, s: &mut Scratch) {
                         }
                         s.next.push(w);
                         s.points.push(p);
+                        s.members.push(w);
                         if s.points.len() >= MAX_GATHER {
                             break 'rings;
                         }
@@ -320,16 +334,25 @@ fn vertex_jet(
             break;
         }
         gather(mesh, topo, v, r, s);
+        // Thinned evenly by vertex number, so that the points kept do not depend on the order the ball was
+        // walked in (the triangles' winding, which --flip reverses).
         s.fit.clear();
-        let stride = s.points.len().div_ceil(MAX_FIT).max(1);
-        s.fit.extend(s.points.iter().step_by(stride));
+        if s.points.len() <= MAX_FIT {
+            s.fit.extend_from_slice(&s.points);
+        } else {
+            s.members.sort_unstable();
+            let stride = s.members.len().div_ceil(MAX_FIT);
+            s.fit
+                .extend(s.members.iter().step_by(stride).map(|&w| mesh.positions[w as usize]));
+        }
         let Some(q) = Jet::fit(&s.fit, origin, j.normal(), 2) else {
             break;
         };
         let (_, k1, _, k2, _) = q.principal();
         let fits = CURVED / k1.abs().max(k2.abs()).max(1e-300);
-        j = q;
+        // Kept only if the ball is small enough for the curvature it finds; else a smaller ball, or the quartic.
         if r <= fits {
+            j = q;
             break;
         }
         r = fits;

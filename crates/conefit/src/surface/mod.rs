@@ -363,6 +363,11 @@ impl Surface {
         for p in &mut mesh.positions {
             *p = normalization.to_internal(*p);
         }
+        // Refined before any flip, so that the refined mesh does not depend on the side asked for.
+        let (refined, mut warnings) = match exact {
+            None => refine_long_triangles(&mut mesh, options.max_edge, scale),
+            Some(_) => (None, Vec::new()),
+        };
         if options.flip {
             for t in &mut mesh.triangles {
                 t.swap(1, 2);
@@ -371,10 +376,6 @@ impl Surface {
                 .iter_mut()
                 .for_each(|ex| ex.face_against.iter_mut().for_each(|a| *a = !*a));
         }
-        let (refined, mut warnings) = match exact {
-            None => refine_long_triangles(&mut mesh, options.max_edge, scale),
-            Some(_) => (None, Vec::new()),
-        };
         let topology = Topology::build(&mesh);
         let (face_normals, face_areas): (Vec<DVec3>, Vec<f64>) = mesh
             .triangles
