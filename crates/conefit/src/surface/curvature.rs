@@ -189,19 +189,29 @@ struct Scratch {
     fit: Vec<DVec3>,
 }
 
+impl Scratch {
+    /// A new walk from vertex `v` at `origin`: a fresh stamp (every vertex unvisited), `v` alone in the first
+    /// ring, the points and the members.
+    fn begin(&mut self, v: u32, origin: DVec3) -> u32 {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        self.points.clear();
+        self.members.clear();
+        self.ring.clear();
+        self.ring.push(v);
+        self.stamp[v as usize] = self.generation;
+        self.points.push(origin);
+        self.members.push(v);
+        self.generation
+    }
+}
+
 /// The k-ring neighbourhood of `v` (including `v`) into `s.points`, cut at [`MAX_NEIGHBOURHOOD`] points.
 fn gather_rings(mesh: &Mesh, topo: &Topology, v: u32, s: &mut Scratch) {
-    s.generation = s.generation.wrapping_add(1);
-    if s.generation == 0 {
-        s.stamp.fill(0);
-        s.generation = 1;
-    }
-    let generation = s.generation;
-    s.points.clear();
-    s.ring.clear();
-    s.ring.push(v);
-    s.stamp[v as usize] = generation;
-    s.points.push(mesh.positions[v as usize]);
+    let generation = s.begin(v, mesh.positions[v as usize]);
     for ring in 1..=MAX_RINGS {
         s.next.clear();
         for &u in &s.ring {
@@ -245,19 +255,7 @@ fn gather(mesh: &Mesh, topo: &Topology, v: u32, radius: f64, s: &mut Scratch) {
         }
     }
     loop {
-        s.generation = s.generation.wrapping_add(1);
-        if s.generation == 0 {
-            s.stamp.fill(0);
-            s.generation = 1;
-        }
-        let generation = s.generation;
-        s.points.clear();
-        s.members.clear();
-        s.ring.clear();
-        s.ring.push(v);
-        s.stamp[v as usize] = generation;
-        s.points.push(origin);
-        s.members.push(v);
+        let generation = s.begin(v, origin);
         let r2 = r * r;
         let mut beyond = false;
         let mut visits = 0usize;
