@@ -107,14 +107,15 @@ pub fn print_table(atlas: &Atlas, surface: &Surface, tol: f64) {
     let nz = surface.normalization;
     let c = atlas.lines.candidates.counts;
     println!(
-        "{} movable lines, {} cluster centres, {} chains; {} seeds tried, {} skipped (already on a patch){}",
+        "{} movable lines, {} cluster centres, {} chains; {} seeds and {} gap seeds tried, {} skipped (little new contact){}",
         c.movable,
         atlas.centers.len(),
         atlas.chains.len(),
-        atlas.seeds_tried,
-        atlas.seeds_skipped,
-        if atlas.seeds_colliding > 0 {
-            format!(", {} skipped (the tool cuts the part there)", atlas.seeds_colliding)
+        atlas.seeds.tried,
+        atlas.seeds.gap_tried,
+        atlas.seeds.skipped,
+        if atlas.seeds.colliding > 0 {
+            format!(", {} skipped (the tool cuts the part there)", atlas.seeds.colliding)
         } else {
             String::new()
         }

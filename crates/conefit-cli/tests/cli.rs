@@ -344,14 +344,7 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
     for k in 0..patches {
         expected.push(format!("patch-{k}.apt"));
         expected.push(format!("patch-{k}.csv"));
-    }
-    for p in report["patches"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|p| p["selected"].as_bool().unwrap())
-    {
-        expected.push(format!("patch-{}-envelope.ply", p["id"]));
+        expected.push(format!("patch-{k}-envelope.ply"));
     }
     let mut found: Vec<String> = std::fs::read_dir(&out)
         .unwrap()

@@ -7,7 +7,7 @@
 //!      --segment::segment--> Segmentation (Sec. 4.2: VSA regions, barycentres, adjacency)
 //!      --lines::seeds, lines::candidate_lines--> CandidateLines (Sec. 4.1, 4.3-4.5: movable lines of the cone)
 //!      --cluster::cluster, order::order--> chains of lines (Sec. 4.6)
-//!      --patches::seeds, patches::grow (motion, optimize)--> motions within the tolerance (Sec. 4.7)
+//!      --patches::seeds, seeding (patches::grow: motion, optimize)--> motions within the tolerance (Sec. 4.7)
 //!      --patches::free_parts (collision)--> their stretches where the whole tool clears the whole part
 //!      --patches::measure (evaluate)--> Atlas { patches, coverage, selection } (Sec. 5)
 //! ```
@@ -31,6 +31,7 @@ pub mod order;
 pub mod params;
 pub mod patches;
 pub mod progress;
+pub mod seeding;
 pub mod segment;
 pub mod surface;
 pub mod synth;
@@ -85,12 +86,8 @@ pub struct Atlas {
     /// The cluster centres (line indices) and the ordered chains (Sec. 4.6).
     pub centers: Vec<usize>,
     pub chains: Vec<Vec<usize>>,
-    /// Seeds tried, skipped because they already lay on a patch, and skipped because the tool at their central
-    /// line cuts a check surface far deeper than the tolerance ([`patches::seed_collides`]) or the line lies on
-    /// buried area.
-    pub seeds_tried: usize,
-    pub seeds_skipped: usize,
-    pub seeds_colliding: usize,
+    /// How the seeds fared: tried, skipped (little new contact), skipped (the tool cuts the part), gap seeds.
+    pub seeds: seeding::SeedCounts,
     /// The patches, largest covered area first.
     pub patches: Vec<patches::Patch>,
     /// Indices into `patches` chosen by the greedy selection (Sec. 5) among the patches within the tolerance
@@ -115,7 +112,7 @@ pub struct Atlas {
 }
 
 /// The whole method (Sec. 4-5): candidate lines, clustering and ordering, seeds (chains and single lines),
-/// optimisation and growth of every seed not already on an accepted patch, the collision check of the whole
+/// optimisation and growth of every seed that adds enough new contact, then of gap seeds ([`seeding`]), the collision check of the whole
 /// `tool` against `checks` (each motion cut to its collision-free stretches), measurement, and selection among
 /// the patches within the tolerance and collision-free. `tool` and `tolerance` in the surface's internal
 /// units; `checks` None turns checking off (then the tool is judged on the surface alone, as in the paper).
@@ -157,43 +154,18 @@ pub fn fit_with_progress(
         let buried = collision::shells::buried(&samples, surface, &m.shells);
         samples.exclude(&buried);
     }
-    let seeds = patches::seeds(surface, all, &chains, &clustering.centers, cone);
-    let (mut found, mut tried, mut skipped, mut colliding) = (Vec::new(), 0, 0, 0);
-    progress.stage("patches", seeds.len() as u64);
-    for seed in &seeds {
-        progress.step(1);
-        if patches::on_patches(seed, &found, cone, tolerance) {
-            skipped += 1;
-            continue;
-        }
-        let in_solid =
-            |x: &geom::DVec3| checks.is_some_and(|m| collision::shells::buried_point(surface, &m.shells, *x));
-        if checker.as_ref().is_some_and(|ch| patches::seed_collides(seed, ch)) || seed.probe.iter().all(in_solid) {
-            colliding += 1;
-            continue;
-        }
-        tried += 1;
-        let Some(grown) = patches::grow(surface, cone, &seed.motion, &grow_options, checker.as_ref()) else {
-            continue;
-        };
-        let Some(motion) = grown.motion.rigid(cone.length) else {
-            continue;
-        };
-        let parts = match &checker {
-            Some(ch) => patches::free_parts(motion, cone.length, ch, &grown.stopped_by)
-                .into_iter()
-                .map(|(m, c)| (m, Some(c)))
-                .collect(),
-            None => vec![(motion, None)],
-        };
-        for (motion, check) in parts {
-            let patch = patches::measure(surface, &samples, cone, motion, seed.kind, &grow_options, check);
-            if patch.coverage.area > 0.0 {
-                found.push(patch);
-            }
-        }
-    }
-    progress.done();
+    let probes = patches::probes(surface, all);
+    let seeds = patches::seeds(all, &probes, &chains, &clustering.centers, cone);
+    let seeding = seeding::Seeding {
+        surface,
+        cone,
+        samples: &samples,
+        grow: &grow_options,
+        checker: checker.as_ref(),
+        checks,
+        min_gain: params.min_selected_gain,
+    };
+    let (mut found, seeds) = seeding.run(&seeds, all, &probes, progress);
     timings.push(("patches".to_string(), t.elapsed().as_secs_f64()));
     found.sort_by(|a, b| b.coverage.area.total_cmp(&a.coverage.area));
     let covers: Vec<&evaluate::Coverage> = found.iter().map(|p| &p.coverage).collect();
@@ -213,9 +185,7 @@ pub fn fit_with_progress(
         lines,
         centers: clustering.centers,
         chains,
-        seeds_tried: tried,
-        seeds_skipped: skipped,
-        seeds_colliding: colliding,
+        seeds,
         patches: found,
         selected,
         coverage,

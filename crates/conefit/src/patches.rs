@@ -4,7 +4,7 @@
 //! (algorithm-notes.md, "What to expect from ordering and optimisation").
 
 use crate::collision::{Checker, Clearance};
-use crate::evaluate::{coverage, errors, swept_distance, Coverage, ErrorSamples, SamplePoints};
+use crate::evaluate::{coverage, errors, Coverage, ErrorSamples, SamplePoints};
 use crate::geom::DVec3;
 use crate::lines::Line;
 use crate::motion::AxisMotion;
@@ -21,16 +21,19 @@ pub enum SeedKind {
     Chain { lines: usize },
     /// One movable line and its instantaneous motion (Sec. 4.4).
     Line { line: usize },
+    /// The same, a line chosen for the contact it adds where the patches found leave a gap
+    /// ([`crate::seeding`]).
+    Gap { line: usize },
 }
 
 /// A seed: an initial motion (eq. 18) and the surface points it is meant to machine, used to skip seeds that
-/// lie on a patch found already.
+/// would add little to the patches found already ([`crate::seeding`]).
 #[derive(Clone, Debug)]
 pub struct PatchSeed {
     pub kind: SeedKind,
     pub motion: AxisMotion,
-    /// Footpoints of the seed's central line (internal units).
-    pub probe: Vec<DVec3>,
+    /// The footpoints of its central line's [`probes`].
+    pub probe: Vec<Probe>,
     /// The central line (p, q) itself.
     pub line: (DVec3, DVec3),
 }
@@ -108,45 +111,78 @@ impl GrowOptions {
     }
 }
 
+/// Probe points of a line, evenly spaced over it from end to end (1/16 of the tool apart).
+pub const PROBES: usize = 17;
+
+/// A point of the surface that a seed is meant to machine: a footpoint and the mesh triangle holding it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    pub point: DVec3,
+    pub triangle: u32,
+}
+
+/// The footpoints of [`PROBES`] points evenly spaced over each line, ends included (in parallel): the contact
+/// a seed through the line would make. The ends count: where the surface is wider than the tool, lines that
+/// would place it against an edge differ from the others only near their ends.
+pub fn probes(surface: &Surface, lines: &[Line]) -> Vec<Vec<Probe>> {
+    let points: Vec<DVec3> = lines
+        .iter()
+        .flat_map(|l| (0..PROBES).map(move |k| l.p.lerp(l.q, k as f64 / (PROBES - 1) as f64)))
+        .collect();
+    let feet = surface.footpoints(&points);
+    feet.chunks(PROBES)
+        .map(|c| {
+            c.iter()
+                .map(|f| Probe {
+                    point: f.point,
+                    triangle: f.triangle,
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Seeds from ordered chains (eq. 18: the lines at uniform t; at most 12 control points) and from single lines
-/// (their instantaneous motion over a span of a quarter of the tool length each way).
+/// ([`line_seed`]); `probes` are the lines' [`probes`].
 pub fn seeds(
-    surface: &Surface,
     lines: &[Line],
+    probes: &[Vec<Probe>],
     chains: &[Vec<usize>],
     singles: &[usize],
     cone: &Cone,
 ) -> Vec<PatchSeed> {
-    let probe = |l: &Line| -> Vec<DVec3> {
-        [0.25, 0.5, 0.75]
-            .iter()
-            .map(|&s| surface.footpoint(l.p + s * (l.q - l.p)).point)
-            .collect()
-    };
     let mut out = Vec::new();
     for chain in chains {
         let axes: Vec<(DVec3, DVec3)> = chain.iter().map(|&i| (lines[i].p, lines[i].q)).collect();
         if let Some(motion) = AxisMotion::from_lines(&axes, chain.len().min(12)) {
+            let mid = chain[chain.len() / 2];
             out.push(PatchSeed {
                 kind: SeedKind::Chain { lines: chain.len() },
                 motion,
-                probe: probe(&lines[chain[chain.len() / 2]]),
-                line: (lines[chain[chain.len() / 2]].p, lines[chain[chain.len() / 2]].q),
+                probe: probes[mid].clone(),
+                line: (lines[mid].p, lines[mid].q),
             });
         }
     }
-    for &i in singles {
-        let l = &lines[i];
-        if let Some(motion) = AxisMotion::from_instant(l.p, l.q, l.glide.v_p, l.glide.v_q, 0.25 * cone.length) {
-            out.push(PatchSeed {
-                kind: SeedKind::Line { line: i },
-                motion,
-                probe: probe(l),
-                line: (l.p, l.q),
-            });
-        }
-    }
+    out.extend(
+        singles
+            .iter()
+            .filter_map(|&i| line_seed(lines, probes, i, SeedKind::Line { line: i }, cone)),
+    );
     out
+}
+
+/// The seed of line `i`: its instantaneous motion (Sec. 4.4, eqs. 14-15) over a span of a quarter of the tool
+/// length each way.
+pub fn line_seed(lines: &[Line], probes: &[Vec<Probe>], i: usize, kind: SeedKind, cone: &Cone) -> Option<PatchSeed> {
+    let l = &lines[i];
+    let motion = AxisMotion::from_instant(l.p, l.q, l.glide.v_p, l.glide.v_q, 0.25 * cone.length)?;
+    Some(PatchSeed {
+        kind,
+        motion,
+        probe: probes[i].clone(),
+        line: (l.p, l.q),
+    })
 }
 
 /// The rows (times) of the longest run within the tolerance that sweeps one way (see [`reversals`]), as a
@@ -224,7 +260,8 @@ fn boundary_share(e: &ErrorSamples, row: usize) -> f64 {
 /// the growth of algorithm-notes.md); None when no part of it gets within the tolerance. With a `checker`, an
 /// extension is also refused where the tool certainly cuts a check surface over the added stretch (growth stops
 /// at a collision as it stops at the surface boundary; a probe, [`Checker::probe`]); the whole motion is checked
-/// exactly afterwards ([`free_parts`]).
+/// exactly afterwards ([`free_parts`]). An end stops when a step would move neither end of the axis by a
+/// tolerance (the tool stands still there), and growth after [`MAX_GROW_STEPS`] steps.
 pub fn grow(
     surface: &Surface,
     cone: &Cone,
@@ -246,7 +283,9 @@ pub fn grow(
     // Per end (0: start, 1: end): the current step fraction, or None once it has stopped.
     let mut steps = [Some(o.step), Some(o.step)];
     let mut end = 0;
-    while steps.iter().any(|s| s.is_some()) {
+    let mut taken = 0;
+    while steps.iter().any(|s| s.is_some()) && taken < MAX_GROW_STEPS {
+        taken += 1;
         if let Some(step) = steps[end] {
             let (t0, t1) = motion.range();
             let span = t1 - t0;
@@ -258,7 +297,16 @@ pub fn grow(
             let candidate = motion
                 .reparametrised(n0, n1, count_for(&motion, n1 - n0))
                 .map(|c| optimize(surface, cone, &c, &quick).motion);
+            let mut stalled = false;
             let accepted = candidate.and_then(|c| {
+                // An end that stands still (the added stretch moves neither axis end by a tolerance) would
+                // grow its parameter range without end while adding nothing.
+                let (old, new) = if end == 0 { (t0, n0) } else { (t1, n1) };
+                let ((pa, qa), (pb, qb)) = (c.axis(old), c.axis(new));
+                if pa.distance(pb).max(qa.distance(qb)) < tol {
+                    stalled = true;
+                    return None;
+                }
                 let e = errors(surface, &c, cone, m, n);
                 let row = if end == 0 { 0 } else { m - 1 };
                 if !(e.within(tol) && boundary_share(&e, row) <= o.boundary_fraction && sweeps_one_way(&c, m)) {
@@ -280,6 +328,7 @@ pub fn grow(
                     motion = c;
                     Some((2.0 * step).min(0.5))
                 }
+                None if stalled => None,
                 None => Some(0.5 * step).filter(|&s| s >= o.min_step),
             };
         }
@@ -295,6 +344,10 @@ pub fn grow(
     stopped_by.dedup();
     Some(Grown { motion, stopped_by })
 }
+
+/// At most this many growth steps per patch, both ends together: a patch grows from its seed to the whole
+/// surface in a few dozen (about 10-50 on the exact envelopes); the bound keeps the work of any seed finite.
+pub const MAX_GROW_STEPS: usize = 200;
 
 /// The shortest collision-free stretch kept as a patch of its own, as a fraction of the motion's range.
 const MIN_STRETCH: f64 = 0.03;
@@ -423,13 +476,4 @@ pub fn seed_collides(seed: &PatchSeed, checker: &Checker) -> bool {
     };
     let check = deep.check(&motion, (0.0, 1.0));
     check.stretches.iter().any(|s| !s.free && s.certain)
-}
-
-/// Whether a seed's probe points already lie on one of `patches` (within the tolerance of its swept cone).
-pub fn on_patches(seed: &PatchSeed, patches: &[Patch], cone: &Cone, tol: f64) -> bool {
-    patches.iter().any(|p| {
-        seed.probe
-            .iter()
-            .all(|x| swept_distance(&p.motion, cone, *x).abs() <= tol)
-    })
 }

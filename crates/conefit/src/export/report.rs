@@ -116,6 +116,8 @@ pub struct Report<'a> {
     /// The area fraction covered by the selected patches.
     pub selected_coverage: f64,
     pub patches: Vec<PatchReport>,
+    /// How the seeds fared (Sec. 4.7, [`crate::seeding`]).
+    pub seeds: crate::seeding::SeedCounts,
     pub params: serde_json::Value,
     pub timings_s: BTreeMap<String, f64>,
 }
@@ -213,6 +215,7 @@ impl<'a> Report<'a> {
             coverage: atlas.coverage,
             selected_coverage: atlas.selected_coverage,
             patches,
+            seeds: atlas.seeds,
             params,
             timings_s: atlas.timings.iter().cloned().collect(),
         }

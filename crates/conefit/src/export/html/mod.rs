@@ -329,7 +329,7 @@ pub fn html(
          <tr><th>straight</th><td>{}</td></tr>\n<tr><th>matching the cutter</th><td>{}</td></tr>\n\
          <tr><th>movable lines</th><td>{}</td></tr>\n<tr><th>cluster centres</th><td>{}</td></tr>\n\
          <tr><th>chains</th><td>{}</td></tr>\n\
-         <tr><th>patch seeds tried</th><td>{} ({} skipped: already on a patch)</td></tr>\n</table>\n</div>\n\
+         <tr><th>patch seeds tried</th><td>{} and {} gap seeds ({} skipped: little new contact; {} where the tool cuts the part)</td></tr>\n</table>\n</div>\n\
          </section>\n",
         num(t.length),
         num(t.slope),
@@ -361,8 +361,10 @@ pub fn html(
         c.movable,
         atlas.centers.len(),
         atlas.chains.len(),
-        atlas.seeds_tried,
-        atlas.seeds_skipped,
+        atlas.seeds.tried,
+        atlas.seeds.gap_tried,
+        atlas.seeds.skipped,
+        atlas.seeds.colliding,
     );
 
     // The collision check.

@@ -87,6 +87,7 @@ pub(super) fn seed_text(s: &SeedKind) -> String {
     match *s {
         SeedKind::Chain { lines } => format!("chain of {lines} lines"),
         SeedKind::Line { line } => format!("single line {line}"),
+        SeedKind::Gap { line } => format!("gap line {line}"),
     }
 }
 
