@@ -260,8 +260,9 @@ fn boundary_share(e: &ErrorSamples, row: usize) -> f64 {
 /// the growth of algorithm-notes.md); None when no part of it gets within the tolerance. With a `checker`, an
 /// extension is also refused where the tool certainly cuts a check surface over the added stretch (growth stops
 /// at a collision as it stops at the surface boundary; a probe, [`Checker::probe`]); the whole motion is checked
-/// exactly afterwards ([`free_parts`]). An end stops when a step would move neither end of the axis by a
-/// tolerance (the tool stands still there), and growth after [`MAX_GROW_STEPS`] steps.
+/// exactly afterwards ([`free_parts`]). An end stops when a step would move the tool less than a tenth of what
+/// the motion's average speed would ([`STALL`]: the tool comes to a standstill there), and growth after
+/// [`MAX_GROW_STEPS`] steps.
 pub fn grow(
     surface: &Surface,
     cone: &Cone,
@@ -299,11 +300,12 @@ pub fn grow(
                 .map(|c| optimize(surface, cone, &c, &quick).motion);
             let mut stalled = false;
             let accepted = candidate.and_then(|c| {
-                // An end that stands still (the added stretch moves neither axis end by a tolerance) would
-                // grow its parameter range without end while adding nothing.
-                let (old, new) = if end == 0 { (t0, n0) } else { (t1, n1) };
-                let ((pa, qa), (pb, qb)) = (c.axis(old), c.axis(new));
-                if pa.distance(pb).max(qa.distance(qb)) < tol {
+                // An end that comes to a standstill would grow its parameter range without end while adding
+                // nothing: the added stretch must move the tool at least STALL times as far as the motion's
+                // average speed would over the same time, and by more than a tolerance.
+                let (old, new) = if end == 0 { (n0, t0) } else { (t1, n1) };
+                let added = travel(&c, old, new);
+                if added < tol || added < STALL * step * travel(&c, t0, t1) {
                     stalled = true;
                     return None;
                 }
@@ -345,9 +347,26 @@ pub fn grow(
     Some(Grown { motion, stopped_by })
 }
 
+/// A growth step whose added stretch moves the tool less than this fraction of what the motion's average speed
+/// would move it ends growth at that end ([`grow`]).
+const STALL: f64 = 0.1;
+
+/// How far the axis ends travel over [a, b]: the longer of the two polylines through 17 samples.
+fn travel(motion: &AxisMotion, a: f64, b: f64) -> f64 {
+    let (mut lp, mut lq) = (0.0, 0.0);
+    let mut last = motion.axis(a);
+    for k in 1..=16 {
+        let x = motion.axis(a + (b - a) * k as f64 / 16.0);
+        lp += x.0.distance(last.0);
+        lq += x.1.distance(last.1);
+        last = x;
+    }
+    f64::max(lp, lq)
+}
+
 /// At most this many growth steps per patch, both ends together: a patch grows from its seed to the whole
 /// surface in a few dozen (about 10-50 on the exact envelopes); the bound keeps the work of any seed finite.
-pub const MAX_GROW_STEPS: usize = 200;
+pub const MAX_GROW_STEPS: usize = 100;
 
 /// The shortest collision-free stretch kept as a patch of its own, as a fraction of the motion's range.
 const MIN_STRETCH: f64 = 0.03;
