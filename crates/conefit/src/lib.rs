@@ -112,8 +112,9 @@ pub struct Atlas {
 }
 
 /// The whole method (Sec. 4-5): candidate lines, clustering and ordering, seeds (chains and single lines),
-/// optimisation and growth of every seed that adds enough new contact, then of gap seeds ([`seeding`]), the collision check of the whole
-/// `tool` against `checks` (each motion cut to its collision-free stretches), measurement, and selection among
+/// optimisation and growth of every seed that adds enough new contact, then of gap seeds ([`seeding`]), the
+/// collision check of the whole `tool` against `checks` (each motion cut to its collision-free stretches),
+/// measurement, and selection among
 /// the patches within the tolerance and collision-free. `tool` and `tolerance` in the surface's internal
 /// units; `checks` None turns checking off (then the tool is judged on the surface alone, as in the paper).
 pub fn fit(
@@ -162,7 +163,6 @@ pub fn fit_with_progress(
         samples: &samples,
         grow: &grow_options,
         checker: checker.as_ref(),
-        checks,
         min_gain: params.min_selected_gain,
     };
     let (mut found, seeds) = seeding.run(&seeds, all, &probes, progress);

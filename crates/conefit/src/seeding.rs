@@ -22,7 +22,7 @@
 //! patches (within the tolerance and collision-free): a patch that may not be selected does not stop a
 //! seed from finding one that may. Buried samples are never new.
 
-use crate::collision::{shells, CheckMesh, Checker};
+use crate::collision::Checker;
 use crate::evaluate::SamplePoints;
 use crate::geom::DVec3;
 use crate::lines::Line;
@@ -55,7 +55,7 @@ pub struct SeedCounts {
     /// Skipped: less than [`MIN_NEW_CONTACT`] of new contact.
     pub skipped: usize,
     /// Skipped: the tool at the central line cuts a check surface far deeper than the tolerance
-    /// ([`patches::seed_collides`]), or the line lies on buried area (seeds and gap seeds).
+    /// ([`patches::seed_collides`]; seeds and gap seeds). A line on buried area only has no new contact.
     pub colliding: usize,
     /// Gap seeds optimised and grown.
     pub gap_tried: usize,
@@ -69,7 +69,6 @@ pub struct Seeding<'a> {
     pub samples: &'a SamplePoints,
     pub grow: &'a GrowOptions,
     pub checker: Option<&'a Checker<'a>>,
-    pub checks: Option<&'a CheckMesh>,
     /// The smallest gain the selection takes, a fraction of the machinable area
     /// ([`crate::Params::min_selected_gain`]).
     pub min_gain: f64,
@@ -235,11 +234,8 @@ impl Seeding<'_> {
     /// `found` and the eligible ones to `contact`.
     fn try_seed(&self, seed: &PatchSeed, found: &mut Vec<Patch>, contact: &mut Contact) -> Outcome {
         let (surface, cone) = (self.surface, self.cone);
-        let in_solid = |p: &Probe| {
-            self.checks
-                .is_some_and(|m| shells::buried_point(surface, &m.shells, p.point))
-        };
-        if self.checker.is_some_and(|ch| patches::seed_collides(seed, ch)) || seed.probe.iter().all(in_solid) {
+        // A line wholly on buried area has no new contact (buried samples are never new): it never gets here.
+        if self.checker.is_some_and(|ch| patches::seed_collides(seed, ch)) {
             return Outcome::Colliding;
         }
         let Some(grown) = patches::grow(surface, cone, &seed.motion, self.grow, self.checker) else {
