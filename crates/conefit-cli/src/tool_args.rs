@@ -207,6 +207,7 @@ impl ToolArgs {
             FitError::Range(r) => Failure::usage(format!("{}: {r}", flag(r.what, self.radii.is_some()))),
             FitError::Tolerance(_) => Failure::usage(format!("--tolerance: {e}")),
             FitError::Check(c) => Failure::io(c),
+            FitError::Params(p) => Failure::usage(p),
         }
     }
 }

@@ -101,6 +101,9 @@ pub enum FitError {
     /// A check surface could not be read or built.
     #[error(transparent)]
     Check(#[from] CheckError),
+    /// A parameter of [`Params`] lies outside its range ([`Params::check`]).
+    #[error("{0}")]
+    Params(String),
 }
 
 /// The tool and the tolerance of a fit in both unit systems, from what the caller gave in `units`.

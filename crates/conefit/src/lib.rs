@@ -198,6 +198,7 @@ pub fn fit_with_progress(
     options: &FitOptions,
     progress: &dyn Progress,
 ) -> Result<Fit, FitError> {
+    options.params.check().map_err(FitError::Params)?;
     let scaled = atlas::Scaled::new(tool, options.tolerance, options.units, &surface.normalization)?;
     let (tool, tolerance) = (&scaled.internal_tool, scaled.internal_tolerance);
     let mut warnings = Vec::new();

@@ -54,6 +54,54 @@ pub struct Params {
     pub min_selected_gain: f64,
 }
 
+impl Params {
+    /// Whether every parameter lies in its range (counts at least 1, m >= 3 and n >= 2 samples, positive steps
+    /// and thresholds, angles in degrees within (0, 90), weights finite and not negative with mu_1 > 0, the
+    /// selection's gain in [0, 1]); the message names the first that does not. [`crate::fit`] and
+    /// [`crate::sweep::sweep`] refuse parameters that fail it.
+    pub fn check(&self) -> Result<(), String> {
+        let count = |name: &str, v: usize, lo: usize, hi: usize| {
+            if v < lo || v > hi {
+                Err(format!(
+                    "the parameter {name} must be an integer from {lo} to {hi} (got {v})"
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let real = |name: &str, v: f64, lo: f64, hi: f64, open_lo: bool| {
+            let ok = v.is_finite() && (if open_lo { v > lo } else { v >= lo }) && v <= hi;
+            if ok {
+                Ok(())
+            } else {
+                let bracket = if open_lo { "(" } else { "[" };
+                Err(format!(
+                    "the parameter {name} must lie in {bracket}{lo}, {hi}] (got {v})"
+                ))
+            }
+        };
+        count("n_vsa", self.n_vsa, 1, 1_000_000)?;
+        count("n_nor", self.n_nor, 1, 10_000)?;
+        real("delta", self.delta, 0.0, 1.0, true)?;
+        real("eps_linear_deg", self.eps_linear_deg, 0.0, 90.0, true)?;
+        real("eps_gliding", self.eps_gliding, 0.0, 1e6, true)?;
+        real("eps_turn_deg", self.eps_turn_deg, 0.0, 90.0, true)?;
+        count("line_samples", self.line_samples, 2, 10_000)?;
+        real("line_tolerance", self.line_tolerance, 0.0, 1.0, true)?;
+        count("k", self.k, 1, 1_000_000)?;
+        real("omega1", self.omega1, 0.0, 1e6, false)?;
+        real("omega2", self.omega2, 0.0, 1e6, false)?;
+        real("eps_shear_deg", self.eps_shear_deg, 0.0, 90.0, false)?;
+        count("min_chain", self.min_chain, 1, 1_000_000)?;
+        count("m", self.m, 3, 10_000)?;
+        count("n", self.n, 2, 1_000)?;
+        for (i, &mu) in self.mu.iter().enumerate() {
+            real(&format!("mu[{i}]"), mu, 0.0, 1e12, i == 0)?;
+        }
+        real("min_selected_gain", self.min_selected_gain, 0.0, 1.0, false)
+    }
+}
+
 impl Default for Params {
     fn default() -> Self {
         Params {
@@ -75,5 +123,50 @@ impl Default for Params {
             mu: [1.0, 0.1, 0.001, 0.1],
             min_selected_gain: 0.01,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Params;
+
+    #[test]
+    fn the_defaults_pass_and_each_value_out_of_range_is_named() {
+        assert_eq!(Params::default().check(), Ok(()));
+        let bad: Vec<(&str, Box<dyn Fn(&mut Params)>)> = vec![
+            ("n_vsa", Box::new(|p| p.n_vsa = 0)),
+            ("n_nor", Box::new(|p| p.n_nor = 0)),
+            ("delta", Box::new(|p| p.delta = 0.0)),
+            ("eps_linear_deg", Box::new(|p| p.eps_linear_deg = 95.0)),
+            ("eps_gliding", Box::new(|p| p.eps_gliding = f64::NAN)),
+            ("eps_turn_deg", Box::new(|p| p.eps_turn_deg = -1.0)),
+            ("line_samples", Box::new(|p| p.line_samples = 1)),
+            ("line_tolerance", Box::new(|p| p.line_tolerance = 0.0)),
+            ("k", Box::new(|p| p.k = 0)),
+            ("omega1", Box::new(|p| p.omega1 = -1.0)),
+            ("omega2", Box::new(|p| p.omega2 = f64::INFINITY)),
+            ("eps_shear_deg", Box::new(|p| p.eps_shear_deg = 90.5)),
+            ("min_chain", Box::new(|p| p.min_chain = 0)),
+            ("m", Box::new(|p| p.m = 2)),
+            ("n", Box::new(|p| p.n = 1)),
+            ("mu[0]", Box::new(|p| p.mu[0] = 0.0)),
+            ("mu[3]", Box::new(|p| p.mu[3] = -0.1)),
+            ("min_selected_gain", Box::new(|p| p.min_selected_gain = 1.5)),
+        ];
+        for (name, spoil) in bad {
+            let mut p = Params::default();
+            spoil(&mut p);
+            let e = p.check().expect_err(name);
+            assert!(e.starts_with(&format!("the parameter {name} must")), "{name}: {e}");
+        }
+        // Edges that are allowed: no fairing, no point term, a zero gain, the least samples.
+        let p = Params {
+            mu: [1.0, 0.0, 0.0, 0.0],
+            min_selected_gain: 0.0,
+            m: 3,
+            n: 2,
+            ..Params::default()
+        };
+        assert_eq!(p.check(), Ok(()));
     }
 }

@@ -83,6 +83,9 @@ pub enum SweepError {
     /// A check surface could not be read or built.
     #[error(transparent)]
     Check(#[from] CheckError),
+    /// A parameter of [`crate::Params`] lies outside its range ([`crate::Params::check`]).
+    #[error("{0}")]
+    Params(String),
 }
 
 /// Fits every tool of `tools` (their lengths in `options.units`) to `surface` with the tolerance, parameters and
@@ -101,6 +104,7 @@ pub fn sweep_with_progress(
     if tools.is_empty() {
         return Err(SweepError::NoTools);
     }
+    options.params.check().map_err(SweepError::Params)?;
     let started = Instant::now();
     let nz = &surface.normalization;
     let scaled = tools
