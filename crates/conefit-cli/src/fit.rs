@@ -113,6 +113,7 @@ pub fn print_table(fit: &Fit) {
             p.seed
         );
     }
+    println!("units: {}", fit.unit.describe());
     println!(
         "coverage: {:.1}% by all patches, {:.1}% by the {} selected (tolerance {tol:.3e}){}",
         100.0 * atlas.coverage,

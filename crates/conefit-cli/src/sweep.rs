@@ -46,7 +46,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let mut notes = surface.source.warnings.clone();
     let (mut tools, cells, left_out) = match (&a.tools, &a.grid) {
         (Some(path), _) => {
-            let unit = ModelUnit::from_name(surface.source.cad.as_ref().and_then(|(_, m)| m.unit.as_deref()));
+            let unit = ModelUnit::of(surface.source.unit);
             let catalogue = Catalogue::read(path, unit).map_err(Failure::io)?;
             notes.extend(catalogue.warnings);
             (catalogue.tools, Vec::new(), Vec::new())

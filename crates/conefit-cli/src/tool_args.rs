@@ -3,6 +3,7 @@
 use crate::Failure;
 use conefit::collision::CheckOptions;
 use conefit::limits::Quantity;
+use conefit::surface::unit::LengthUnit;
 use conefit::surface::Normalization;
 use conefit::synth::TrueMotion;
 use conefit::{Cone, Cylinder, FitError, Surface, SurfaceOptions, Tool, Units};
@@ -24,6 +25,11 @@ pub struct SurfaceArgs {
     /// control-point bounding box (footpoints are refined onto the exact B-splines whatever the chord)
     #[arg(long, default_value_t = conefit::surface::exact::CHORD, value_parser = parse_chord)]
     pub chord: f64,
+    /// The model's length unit for a file that names none (a mesh): mm, cm, m, inch or ft. Written into
+    /// report.json, the APT (UNITS/MM, UNITS/INCHES), the CSV headers and the HTML report, and scene.glb is
+    /// scaled to metres; without it the unit is unknown and the outputs say so. A CAD file's own unit wins
+    #[arg(long, value_parser = LengthUnit::parse)]
+    pub units: Option<LengthUnit>,
 }
 
 /// Face indices, sorted, without repeats.
@@ -110,6 +116,7 @@ impl SurfaceArgs {
                 flip: self.flip,
                 faces: self.faces.as_ref().map(|f| f.0.clone()),
                 chord: self.chord,
+                unit: self.units,
                 ..Default::default()
             },
         )

@@ -337,6 +337,8 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
         "preview.png",
         "surface-error.ply",
         "surface-patches.ply",
+        "residual.stl",
+        "conefit-files.json",
     ]
     .into_iter()
     .map(String::from)
@@ -360,8 +362,9 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
         );
     }
     let stdout_text = stdout(&o);
-    for name in &expected[2..] {
-        if !name.starts_with("envelope") {
+    // The demo's envelope is printed by its own line, the manifest is not an output of the fit.
+    for name in &expected {
+        if !name.starts_with("envelope") && name != "conefit-files.json" {
             assert!(stdout_text.contains(name.as_str()), "{name} not listed");
         }
     }

@@ -38,20 +38,29 @@ fn array_n3<'py>(obj: &Bound<'py, PyAny>, what: &str, dtype: &str, kinds: &str) 
     np.call_method1("ascontiguousarray", (a, dtype))
 }
 
+/// The length unit a caller names ("mm", "cm", "m", "inch", "ft"); ValueError for another name.
+fn unit_of(units: Option<&str>) -> PyResult<Option<conefit::surface::unit::LengthUnit>> {
+    units
+        .map(|u| conefit::surface::unit::LengthUnit::parse(u).map_err(|e| PyValueError::new_err(format!("units: {e}"))))
+        .transpose()
+}
+
 #[pymethods]
 impl Surface {
     /// Reads and prepares a surface file: a mesh (STL, OBJ, PLY) or a CAD model (IGES, STEP; its B-spline faces,
     /// or those of `faces`, by index as `info()["faces"]` lists them). `flip` puts the tool on the other side;
     /// `chord` is the tessellation's chord error relative to the faces' size (CAD models only). A file that
-    /// cannot be read raises `conefit.ReadError` naming the file and line.
+    /// cannot be read raises `conefit.ReadError` naming the file and line. `units` names the length unit of a file
+    /// that names none (a mesh): "mm", "cm", "m", "inch" or "ft".
     #[staticmethod]
-    #[pyo3(signature = (path, flip = false, faces = None, chord = None))]
+    #[pyo3(signature = (path, flip = false, faces = None, chord = None, units = None))]
     fn open(
         py: Python<'_>,
         path: PathBuf,
         flip: bool,
         faces: Option<Vec<usize>>,
         chord: Option<f64>,
+        units: Option<&str>,
     ) -> PyResult<Surface> {
         let chord = chord.unwrap_or(conefit::surface::exact::CHORD);
         conefit::limits::check_chord(chord).map_err(|e| PyValueError::new_err(format!("chord: {e}")))?;
@@ -62,6 +71,7 @@ impl Surface {
             flip,
             faces,
             chord,
+            unit: unit_of(units)?,
             ..Default::default()
         };
         let surface = py
@@ -74,14 +84,15 @@ impl Surface {
 
     /// Prepares a surface from a triangle mesh held in memory, welded and oriented like a file's: `vertices` an
     /// (n, 3) array of positions (model units; converted to float64) and `triangles` an (m, 3) array of vertex
-    /// indices (any integer dtype). `flip` puts the tool on the other side.
+    /// indices (any integer dtype). `flip` puts the tool on the other side; `units` names the length unit.
     #[staticmethod]
-    #[pyo3(signature = (vertices, triangles, flip = false))]
+    #[pyo3(signature = (vertices, triangles, flip = false, units = None))]
     fn from_arrays(
         py: Python<'_>,
         vertices: &Bound<'_, PyAny>,
         triangles: &Bound<'_, PyAny>,
         flip: bool,
+        units: Option<&str>,
     ) -> PyResult<Surface> {
         let v = array_n3(vertices, "vertices", "float64", "fiu")?;
         let t = array_n3(triangles, "triangles", "int64", "iu")?;
@@ -112,6 +123,7 @@ impl Surface {
         }
         let options = conefit::SurfaceOptions {
             flip,
+            unit: unit_of(units)?,
             ..Default::default()
         };
         let surface = py
@@ -163,6 +175,13 @@ impl Surface {
     #[getter]
     fn size(&self) -> f64 {
         self.inner.normalization.scale
+    }
+
+    /// The model's length unit: "mm", "cm", "m", "inch", "ft" or "unknown" (a CAD file's own, else the one given
+    /// as `units`).
+    #[getter]
+    fn units(&self) -> &'static str {
+        self.inner.source.unit.name()
     }
 
     /// What reading and preparing the surface had to say.

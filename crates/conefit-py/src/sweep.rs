@@ -161,7 +161,7 @@ fn tools_from(
         return Ok((out, Vec::new()));
     }
     if let Ok(path) = tools.extract::<PathBuf>() {
-        let unit = ModelUnit::from_name(surface.source.cad.as_ref().and_then(|(_, m)| m.unit.as_deref()));
+        let unit = ModelUnit::of(surface.source.unit);
         let c = Catalogue::read(&path, unit).map_err(|e| catalogue_error(py, &e))?;
         return Ok((c.tools, c.warnings));
     }

@@ -154,6 +154,21 @@ def test_bad_tools_and_arguments_raise_value_error(surface, tool):
         conefit.fit(surface, tool, check=3.5)
 
 
+def test_units_are_the_models_own_and_named(envelope, surface, fitted, tool):
+    assert surface.units == "unknown" and fitted.report()["units"] == "unknown"
+    inches = conefit.Surface.open(envelope, units="inch")
+    assert inches.units == "inch"
+    fit = conefit.fit(inches, tool)
+    report = fit.report()
+    assert report["units"] == "inch"
+    # The numbers stay the model's: the same patches as without a unit.
+    assert report["patches"] == fitted.report()["patches"]
+    vertices, triangles = surface.mesh()
+    assert conefit.Surface.from_arrays(vertices, triangles, units="mm").units == "mm"
+    with pytest.raises(ValueError, match="mm, cm, m, inch, ft"):
+        conefit.Surface.open(envelope, units="parsec")
+
+
 def test_tool_from_radii_is_the_same_cone(tool):
     same = conefit.Tool.from_radii(tool.r1, tool.r2, tool.length)
     assert same.length == pytest.approx(tool.length)

@@ -180,6 +180,8 @@ pub struct Fit {
     pub params: Params,
     /// What building the check surfaces had to say (faces that could not be read, ...).
     pub warnings: Vec<String>,
+    /// The model's length unit ([`crate::surface::Source::unit`]): what the outputs label lengths with.
+    pub unit: crate::surface::unit::LengthUnit,
     pub(crate) scaled: Scaled,
 }
 
@@ -272,6 +274,7 @@ impl Fit {
             normalization: surface.normalization,
             params: options.params.clone(),
             warnings,
+            unit: surface.source.unit,
             scaled,
         }
     }

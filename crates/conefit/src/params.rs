@@ -130,28 +130,31 @@ impl Default for Params {
 mod tests {
     use super::Params;
 
+    /// A change that puts one parameter out of range.
+    type Spoil = fn(&mut Params);
+
     #[test]
     fn the_defaults_pass_and_each_value_out_of_range_is_named() {
         assert_eq!(Params::default().check(), Ok(()));
-        let bad: Vec<(&str, Box<dyn Fn(&mut Params)>)> = vec![
-            ("n_vsa", Box::new(|p| p.n_vsa = 0)),
-            ("n_nor", Box::new(|p| p.n_nor = 0)),
-            ("delta", Box::new(|p| p.delta = 0.0)),
-            ("eps_linear_deg", Box::new(|p| p.eps_linear_deg = 95.0)),
-            ("eps_gliding", Box::new(|p| p.eps_gliding = f64::NAN)),
-            ("eps_turn_deg", Box::new(|p| p.eps_turn_deg = -1.0)),
-            ("line_samples", Box::new(|p| p.line_samples = 1)),
-            ("line_tolerance", Box::new(|p| p.line_tolerance = 0.0)),
-            ("k", Box::new(|p| p.k = 0)),
-            ("omega1", Box::new(|p| p.omega1 = -1.0)),
-            ("omega2", Box::new(|p| p.omega2 = f64::INFINITY)),
-            ("eps_shear_deg", Box::new(|p| p.eps_shear_deg = 90.5)),
-            ("min_chain", Box::new(|p| p.min_chain = 0)),
-            ("m", Box::new(|p| p.m = 2)),
-            ("n", Box::new(|p| p.n = 1)),
-            ("mu[0]", Box::new(|p| p.mu[0] = 0.0)),
-            ("mu[3]", Box::new(|p| p.mu[3] = -0.1)),
-            ("min_selected_gain", Box::new(|p| p.min_selected_gain = 1.5)),
+        let bad: [(&str, Spoil); 18] = [
+            ("n_vsa", |p| p.n_vsa = 0),
+            ("n_nor", |p| p.n_nor = 0),
+            ("delta", |p| p.delta = 0.0),
+            ("eps_linear_deg", |p| p.eps_linear_deg = 95.0),
+            ("eps_gliding", |p| p.eps_gliding = f64::NAN),
+            ("eps_turn_deg", |p| p.eps_turn_deg = -1.0),
+            ("line_samples", |p| p.line_samples = 1),
+            ("line_tolerance", |p| p.line_tolerance = 0.0),
+            ("k", |p| p.k = 0),
+            ("omega1", |p| p.omega1 = -1.0),
+            ("omega2", |p| p.omega2 = f64::INFINITY),
+            ("eps_shear_deg", |p| p.eps_shear_deg = 90.5),
+            ("min_chain", |p| p.min_chain = 0),
+            ("m", |p| p.m = 2),
+            ("n", |p| p.n = 1),
+            ("mu[0]", |p| p.mu[0] = 0.0),
+            ("mu[3]", |p| p.mu[3] = -0.1),
+            ("min_selected_gain", |p| p.min_selected_gain = 1.5),
         ];
         for (name, spoil) in bad {
             let mut p = Params::default();

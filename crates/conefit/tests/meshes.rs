@@ -162,8 +162,41 @@ fn mesh_files_read_back() {
             "{name}: {header}"
         );
         assert!(header.contains("property uchar red\nproperty uchar green\nproperty uchar blue\n"));
-        // 3 doubles and 3 colour bytes per vertex, a count byte and 3 ints per triangle.
-        assert_eq!(bytes.len(), header_end + 27 * vertices + 13 * triangles, "{name}");
+        // 3 doubles and 3 colour bytes per vertex and its scalars (an envelope: its distance, a double; the
+        // surface: error, a double, patch, an int, and buried, a byte), a count byte and 3 ints per triangle.
+        let surface = name.starts_with("surface");
+        let scalars = if surface {
+            assert!(
+                header.contains("property double error\nproperty int patch\nproperty uchar buried\nelement face"),
+                "{header}"
+            );
+            13
+        } else {
+            assert!(header.contains("property double distance\nelement face"), "{header}");
+            8
+        };
+        assert_eq!(
+            bytes.len(),
+            header_end + (27 + scalars) * vertices + 13 * triangles,
+            "{name}"
+        );
+        if surface {
+            // The numbers are the maps' in model units: read them back at every vertex.
+            let nz = f.case.surface.normalization;
+            let stride = 27 + scalars;
+            for v in 0..*vertices {
+                let at = header_end + v * stride + 27;
+                let e = f64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+                let p = i32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap());
+                let want = nz.length_to_model(f.maps.error[v]);
+                assert!(
+                    e == want || (e.is_nan() && want.is_nan()),
+                    "{name} vertex {v}: {e} vs {want}"
+                );
+                assert_eq!(p, f.maps.patch[v].map_or(-1, |k| k as i32), "{name} vertex {v}");
+                assert_eq!(bytes[at + 12], u8::from(f.maps.buried.get(v).copied().unwrap_or(false)));
+            }
+        }
         let (raw, _) = read_mesh_file(path).unwrap();
         assert_eq!(
             (raw.positions.len(), raw.triangles.len()),
@@ -267,8 +300,26 @@ fn scene_is_valid_gltf_with_consistent_accessors() {
     let root = &roots[0];
     assert_eq!(name_of(root), "conefit");
     let nz = f.case.surface.normalization;
-    let (translation, _, _) = root.transform().decomposed();
+    let (translation, _, scale) = root.transform().decomposed();
     assert_eq!(translation, nz.center.to_array().map(|x| x as f32));
+    assert_eq!(scale, [1.0; 3], "an unknown unit is not scaled");
+    assert_eq!(json["nodes"][root.index()]["extras"]["units"], "unknown");
+    // A model in millimetres: scaled to metres on the root, translation in metres.
+    let mut in_mm = f.fit.clone();
+    in_mm.unit = conefit::surface::unit::LengthUnit::Mm;
+    let mm_path = dir.path().join("mm.glb");
+    write_scene(&mm_path, &f.case.surface, &in_mm, &f.maps).unwrap();
+    let mm = gltf::Gltf::from_slice(&std::fs::read(&mm_path).unwrap()).unwrap();
+    let (t_mm, _, s_mm) = mm
+        .default_scene()
+        .unwrap()
+        .nodes()
+        .next()
+        .unwrap()
+        .transform()
+        .decomposed();
+    assert_eq!(s_mm, [0.001f32; 3]);
+    assert_eq!(t_mm, (0.001 * nz.center).to_array().map(|x| x as f32));
     let children: Vec<gltf::Node> = root.children().collect();
     let mut names = vec!["surface".to_string()];
     names.extend(selected.iter().map(|k| format!("patch {k}")));

@@ -8,6 +8,7 @@ use conefit::export::toolpath::{
 };
 use conefit::geom::DVec3;
 use conefit::pipeline::motion::AxisMotion;
+use conefit::surface::unit::LengthUnit;
 use conefit::surface::Normalization;
 use conefit::synth::{ExactCase, TrueMotion};
 use conefit::Cone;
@@ -184,8 +185,16 @@ fn csv_has_a_header_and_the_same_values() {
     let f = fixture();
     let nz = f.case.surface.normalization;
     let positions = tool_positions(&f.truth, &nz, 1e-4);
+    for (unit, header) in [
+        (LengthUnit::Mm, "t,x_mm,y_mm,z_mm,i,j,k"),
+        (LengthUnit::Inch, "t,x_inch,y_inch,z_inch,i,j,k"),
+    ] {
+        let mut out = Vec::new();
+        write_csv(&mut out, &positions, unit).unwrap();
+        assert_eq!(String::from_utf8(out).unwrap().lines().next(), Some(header));
+    }
     let mut out = Vec::new();
-    write_csv(&mut out, &positions).unwrap();
+    write_csv(&mut out, &positions, LengthUnit::Unknown).unwrap();
     let text = String::from_utf8(out).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t,x,y,z,i,j,k"));
@@ -292,7 +301,11 @@ fn write_toolpaths_of_a_fitted_atlas() {
         let positions = tool_positions(&patch.motion, &nz, tol);
         check_positions(&patch.motion, &nz, &positions, tol);
         let text = std::fs::read_to_string(dir.join(format!("patch-{k}.apt"))).unwrap();
-        assert!(text.starts_with(&format!("PARTNO/CONEFIT PATCH {k}\n")));
+        assert!(
+            text.starts_with(&format!("PARTNO/CONEFIT PATCH {k}\n$$")),
+            "no UNITS/ when not known"
+        );
+        assert!(text.contains("NOT KNOWN"));
         assert!(text.contains("envelope.stl"));
         check_apt(&text, &cone, &positions);
         let csv = std::fs::read_to_string(dir.join(format!("patch-{k}.csv"))).unwrap();
@@ -303,6 +316,22 @@ fn write_toolpaths_of_a_fitted_atlas() {
             assert!((p.point + cone.length * p.axis).distance(q) < 1e-5 * cone.length);
         }
     }
+
+    // A model in inches: UNITS/INCHES right after PARTNO, the unit in the header comment and the CSV header.
+    let inches = root.path().join("inches");
+    let mut inch_fit = fit.clone();
+    inch_fit.unit = LengthUnit::Inch;
+    write_toolpaths(&inches, &inch_fit).unwrap();
+    let text = std::fs::read_to_string(inches.join("patch-0.apt")).unwrap();
+    assert!(
+        text.starts_with("PARTNO/CONEFIT PATCH 0\nUNITS/INCHES\n"),
+        "{}",
+        &text[..80]
+    );
+    assert!(text.contains("units: inch"));
+    check_apt(&text, &cone, &tool_positions(&fit.atlas.patches[0].motion, &nz, tol));
+    let csv = std::fs::read_to_string(inches.join("patch-0.csv")).unwrap();
+    assert!(csv.starts_with("t,x_inch,y_inch,z_inch,i,j,k\n"));
 
     // A file that cannot be put in place (a directory in its way): an error naming it, the files before it
     // complete, no temporary file left.

@@ -33,10 +33,13 @@ class Surface:
         flip: bool = False,
         faces: Optional[Sequence[int]] = None,
         chord: Optional[float] = None,
+        units: Optional[str] = None,
     ) -> "Surface":
         """Reads a mesh (STL, OBJ, PLY) or a CAD model (IGES, STEP: its B-spline faces, or `faces`)."""
     @staticmethod
-    def from_arrays(vertices: npt.ArrayLike, triangles: npt.ArrayLike, flip: bool = False) -> "Surface":
+    def from_arrays(
+        vertices: npt.ArrayLike, triangles: npt.ArrayLike, flip: bool = False, units: Optional[str] = None
+    ) -> "Surface":
         """A surface from an (n, 3) array of positions and an (m, 3) array of vertex indices (model units)."""
     def info(self) -> Dict[str, Any]:
         """What `conefit info --json` prints: size, topology, bounding box, area, curvature, faces."""
@@ -49,6 +52,9 @@ class Surface:
     @property
     def size(self) -> float:
         """The longest side of the bounding box, model units (what normalized lengths are relative to)."""
+    @property
+    def units(self) -> str:
+        """The model's length unit: "mm", "cm", "m", "inch", "ft" or "unknown"."""
     @property
     def warnings(self) -> List[str]: ...
 

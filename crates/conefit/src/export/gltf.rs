@@ -1,7 +1,9 @@
 //! DIR/scene.glb: the input surface and the patches of a fit as one binary glTF 2.0 file, model units.
 //!
 //! The node tree: a root "conefit" whose translation is the model-space centre of the surface (the vertex data
-//! are stored relative to it, so that float32 keeps its precision far from the origin), with the children
+//! are stored relative to it, so that float32 keeps its precision far from the origin) and, when the model's
+//! unit is known, whose scale takes model units to the metres glTF is in (translation and scale then in metres;
+//! an unknown unit is left unscaled and named in the root's extras), with the children
 //! "surface" (vertex colours by the signed error of `SurfaceMaps`) and, per patch K (its index into
 //! `Atlas::patches`, as in the report), "patch K" with the children "patch K envelope" (vertex colours by the
 //! distance of the envelope to the surface), "patch K axis" (the ruled surface of the axis, eq. 18) and
@@ -410,8 +412,17 @@ fn scene_glb(surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> Result<Vec<u8>
         children.push(patch);
     }
     scene.set_node(root, "conefit", None, children);
-    scene.nodes[root]["translation"] = json!(nz.center.to_array());
+    // glTF's unit is the metre: a model of known unit is scaled to it on the root (the data stay in model units
+    // relative to the centre: world = metres per unit x (centre + local)); an unknown unit is left as it is.
+    let metres = fit.unit.metres();
+    let s = metres.unwrap_or(1.0);
+    scene.nodes[root]["translation"] = json!((s * nz.center).to_array());
+    if metres.is_some() {
+        scene.nodes[root]["scale"] = json!([s, s, s]);
+    }
     scene.nodes[root]["extras"] = json!({
+        "units": fit.unit.name(),
+        "metres_per_unit": metres,
         "scale": nz.scale,
         "tolerance": nz.length_to_model(maps.tolerance),
         "selected": atlas.selected,

@@ -12,7 +12,7 @@
 //! (the point moves too steeply along the axis) there is no characteristic, and the grid has a hole there.
 
 use super::maps::{error_colour, SurfaceMaps};
-use crate::export::write::{write_atomic, write_ply_binary, WriteError};
+use crate::export::write::{write_atomic, write_ply_binary_with, PlyScalar, WriteError};
 use crate::geom::{orthonormal_basis, DVec3};
 use crate::pipeline::motion::AxisMotion;
 use crate::surface::{Normalization, Surface};
@@ -324,21 +324,45 @@ pub fn patch_envelopes(surface: &Surface, fit: &Fit) -> Vec<(usize, EnvelopeMesh
 /// written, in that order. The directory must exist.
 pub fn write_meshes(dir: &Path, surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> Result<Vec<PathBuf>, WriteError> {
     let mut paths = Vec::new();
+    let nz = surface.normalization;
     for (k, env) in patch_envelopes(surface, fit) {
         let path = dir.join(format!("patch-{k}-envelope.ply"));
         let colours: Vec<[u8; 3]> = env.distance.iter().map(|&e| error_colour(e, maps.tolerance)).collect();
+        let distance: Vec<f64> = env.distance.iter().map(|&e| nz.length_to_model(e)).collect();
         write_atomic(&path, |w| {
-            write_ply_binary(w, &env.positions, &env.triangles, Some(&colours))
+            write_ply_binary_with(
+                w,
+                &env.positions,
+                &env.triangles,
+                Some(&colours),
+                &[PlyScalar::Double("distance", &distance)],
+            )
         })?;
         paths.push(path);
     }
-    let nz = surface.normalization;
     let positions: Vec<DVec3> = maps.positions.iter().map(|&p| nz.to_model(p)).collect();
     let triangles = &maps.triangles;
-    let (error, patch) = (maps.error_colours(), maps.patch_colours());
-    for (name, colours) in [("surface-error.ply", error), ("surface-patches.ply", patch)] {
+    // The numbers beside the colours: the signed error (model units; NaN: no selected patch within RANGE
+    // tolerances), the covering patch (-1: none) and whether the vertex is buried (1) in both files.
+    let error: Vec<f64> = maps.error.iter().map(|&e| nz.length_to_model(e)).collect();
+    let patch: Vec<i32> = maps.patch.iter().map(|p| p.map_or(-1, |k| k as i32)).collect();
+    let buried: Vec<u8> = (0..positions.len())
+        .map(|v| u8::from(maps.buried.get(v).copied().unwrap_or(false)))
+        .collect();
+    let scalars = [
+        PlyScalar::Double("error", &error),
+        PlyScalar::Int("patch", &patch),
+        PlyScalar::Uchar("buried", &buried),
+    ];
+    let (error_colours, patch_colours) = (maps.error_colours(), maps.patch_colours());
+    for (name, colours) in [
+        ("surface-error.ply", error_colours),
+        ("surface-patches.ply", patch_colours),
+    ] {
         let path = dir.join(name);
-        write_atomic(&path, |w| write_ply_binary(w, &positions, triangles, Some(&colours)))?;
+        write_atomic(&path, |w| {
+            write_ply_binary_with(w, &positions, triangles, Some(&colours), &scalars)
+        })?;
         paths.push(path);
     }
     Ok(paths)

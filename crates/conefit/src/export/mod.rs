@@ -9,6 +9,8 @@ pub mod maps;
 pub mod mesh;
 pub mod render;
 pub mod report;
+pub mod residual;
+pub mod run_dir;
 pub mod sweep;
 pub mod toolpath;
 pub mod write;
@@ -18,14 +20,21 @@ use crate::surface::Surface;
 use crate::Fit;
 use std::path::{Path, PathBuf};
 
-/// Everything `conefit fit -o DIR` writes about `fit` of `surface`, each file atomically: report.json;
-/// patch-K.apt, patch-K.csv and patch-K-envelope.ply for every patch K; surface-error.ply and
-/// surface-patches.ply; report.html; scene.glb; preview.png. Returns the paths written, in the order written.
+/// Everything `conefit fit -o DIR` writes about `fit` of `surface`: report.json; patch-K.apt, patch-K.csv and
+/// patch-K-envelope.ply for every patch K; surface-error.ply and surface-patches.ply; residual.stl (what no
+/// selected patch covers, [`residual`]); report.html; scene.glb;
+/// preview.png; and the manifest conefit-files.json. One run, one set of files ([`run_dir`]): everything is
+/// written into a staging directory first and replaces the earlier run's files (exactly those) only when all is
+/// written, so DIR never mixes two runs nor holds a report without its outputs; a run into a directory another
+/// run is writing is refused. Returns the paths written, in the order written.
 pub fn write_outputs(dir: &Path, surface: &Surface, fit: &Fit) -> Result<Vec<PathBuf>, WriteError> {
-    std::fs::create_dir_all(dir).map_err(|e| WriteError {
-        path: dir.to_path_buf(),
-        message: format!("cannot create the directory: {e}"),
-    })?;
+    let run = run_dir::RunDir::begin(dir)?;
+    let written = write_outputs_into(run.path(), surface, fit)?;
+    run.commit(&written)
+}
+
+/// [`write_outputs`]' files, written straight into `dir` (a run's staging directory).
+fn write_outputs_into(dir: &Path, surface: &Surface, fit: &Fit) -> Result<Vec<PathBuf>, WriteError> {
     let mut written = Vec::new();
     let report = dir.join("report.json");
     report::Report::new(surface, fit).write(&report)?;
@@ -33,6 +42,9 @@ pub fn write_outputs(dir: &Path, surface: &Surface, fit: &Fit) -> Result<Vec<Pat
     written.extend(toolpath::write_toolpaths(dir, fit)?);
     let maps = maps::SurfaceMaps::new(surface, fit);
     written.extend(mesh::write_meshes(dir, surface, fit, &maps)?);
+    let rest = dir.join("residual.stl");
+    residual::write_residual(&rest, &residual::residual(surface, fit, &maps))?;
+    written.push(rest);
     let page = dir.join("report.html");
     html::write_html(&page, surface, fit, &maps)?;
     written.push(page);

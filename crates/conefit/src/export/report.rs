@@ -129,6 +129,9 @@ pub struct Report<'a> {
     pub version: u32,
     /// The input as the outputs name it (the path the surface was opened from, or "(in memory)").
     pub input: &'a str,
+    /// The model's length unit, that of every length in the report: "mm", "cm", "m", "inch", "ft", or "unknown"
+    /// (a mesh given without --units, or a CAD file naming none).
+    pub units: &'static str,
     /// The surface as fitted.
     pub surface: SurfaceReport,
     /// The whole tool, model units.
@@ -143,6 +146,9 @@ pub struct Report<'a> {
     pub coverage: f64,
     /// The area fraction covered by the selected patches.
     pub selected_coverage: f64,
+    /// The machinable area no selected patch covers, model units squared: what a point-milling finish must
+    /// machine (residual.stl): the machinable area times (1 - selected_coverage).
+    pub residual_area: f64,
     /// Every patch, largest covered area first.
     pub patches: Vec<PatchReport>,
     /// How the seeds fared (Sec. 4.7, [`crate::pipeline::seeding`]).
@@ -212,6 +218,7 @@ impl<'a> Report<'a> {
         Report {
             version: 1,
             input,
+            units: fit.unit.name(),
             surface: SurfaceReport {
                 triangles: info.triangles,
                 area: info.area,
@@ -248,6 +255,7 @@ impl<'a> Report<'a> {
             coverage_of: "machinable_area",
             coverage: atlas.coverage,
             selected_coverage: atlas.selected_coverage,
+            residual_area: (info.area - atlas.buried_area * nz.scale * nz.scale) * (1.0 - atlas.selected_coverage),
             patches,
             seeds: atlas.seeds,
             params,

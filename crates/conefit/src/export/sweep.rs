@@ -178,7 +178,8 @@ pub fn written_tools(sweep: &Sweep) -> Vec<usize> {
     out
 }
 
-/// Writes DIR/sweep.json, the full outputs of the best tool and the plan's in `DIR/<name>/`, then DIR/sweep.html;
+/// Writes DIR/sweep.json, the full outputs of the best tool and the plan's in `DIR/<name>/`, then DIR/sweep.html,
+/// as one run ([`super::run_dir`]: the earlier sweep's files and tool directories are replaced, never mixed in);
 /// returns the report written and the paths written (of the tools' outputs, their directories).
 pub fn write_sweep(
     dir: &Path,
@@ -186,28 +187,27 @@ pub fn write_sweep(
     sweep: &Sweep,
     grid: Option<&GridCells>,
 ) -> Result<(SweepReport, Vec<PathBuf>), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|e| WriteError {
-        path: dir.to_path_buf(),
-        message: format!("cannot create the directory: {e}"),
-    })?;
+    // One run, one set of files: an earlier sweep's tool directories go with it (super::run_dir).
+    let run = super::run_dir::RunDir::begin(dir)?;
+    let staging = run.path();
     let report = SweepReport::new(surface, sweep, grid);
     let mut written = Vec::new();
-    let json = dir.join("sweep.json");
+    let json = staging.join("sweep.json");
     write_atomic(&json, |w| {
         serde_json::to_writer_pretty(&mut *w, &report).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })?;
     written.push(json);
     for i in written_tools(sweep) {
-        let sub = dir.join(&sweep.fits[i].name);
+        let sub = staging.join(&sweep.fits[i].name);
         super::write_outputs(&sub, surface, &sweep.fits[i].fit)?;
         written.push(sub);
     }
-    let page = dir.join("sweep.html");
+    let page = staging.join("sweep.html");
     let text = html(&report, grid);
     write_atomic(&page, |w| w.write_all(text.as_bytes()))?;
     written.push(page);
-    Ok((report, written))
+    Ok((report, run.commit(&written)?))
 }
 
 /// sweep.html: a self-contained page (no network, no script needed to read it).

@@ -71,7 +71,71 @@ pub fn write_ply_binary<W: Write + ?Sized>(
     triangles: &[[u32; 3]],
     colors: Option<&[[u8; 3]]>,
 ) -> io::Result<()> {
+    write_ply_binary_with(w, positions, triangles, colors, &[])
+}
+
+/// A per-vertex scalar property of a PLY file: its name and one value per vertex.
+#[derive(Clone, Copy, Debug)]
+pub enum PlyScalar<'a> {
+    /// `property double NAME`.
+    Double(&'a str, &'a [f64]),
+    /// `property int NAME`.
+    Int(&'a str, &'a [i32]),
+    /// `property uchar NAME`.
+    Uchar(&'a str, &'a [u8]),
+}
+
+impl PlyScalar<'_> {
+    fn name(&self) -> &str {
+        match self {
+            PlyScalar::Double(n, _) | PlyScalar::Int(n, _) | PlyScalar::Uchar(n, _) => n,
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            PlyScalar::Double(_, v) => v.len(),
+            PlyScalar::Int(_, v) => v.len(),
+            PlyScalar::Uchar(_, v) => v.len(),
+        }
+    }
+
+    fn header(&self) -> String {
+        let ty = match self {
+            PlyScalar::Double(..) => "double",
+            PlyScalar::Int(..) => "int",
+            PlyScalar::Uchar(..) => "uchar",
+        };
+        format!("property {ty} {}\n", self.name())
+    }
+
+    fn push(&self, k: usize, buf: &mut Vec<u8>) {
+        match self {
+            PlyScalar::Double(_, v) => buf.extend_from_slice(&v[k].to_le_bytes()),
+            PlyScalar::Int(_, v) => buf.extend_from_slice(&v[k].to_le_bytes()),
+            PlyScalar::Uchar(_, v) => buf.push(v[k]),
+        }
+    }
+}
+
+/// [`write_ply_binary`] with further per-vertex scalar properties after the colours (numbers, not only colours:
+/// the signed error, the covering patch), one value per vertex each.
+pub fn write_ply_binary_with<W: Write + ?Sized>(
+    w: &mut W,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    colors: Option<&[[u8; 3]]>,
+    scalars: &[PlyScalar],
+) -> io::Result<()> {
     check_indices(positions, triangles)?;
+    if let Some(s) = scalars.iter().find(|s| s.len() != positions.len()) {
+        return Err(invalid(format!(
+            "{} values of '{}' for {} positions",
+            s.len(),
+            s.name(),
+            positions.len()
+        )));
+    }
     if let Some(c) = colors {
         if c.len() != positions.len() {
             return Err(invalid(format!(
@@ -95,6 +159,9 @@ pub fn write_ply_binary<W: Write + ?Sized>(
     if colors.is_some() {
         header.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
     }
+    for s in scalars {
+        header.push_str(&s.header());
+    }
     header.push_str(&format!(
         "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
         triangles.len()
@@ -108,7 +175,10 @@ pub fn write_ply_binary<W: Write + ?Sized>(
         if let Some(c) = colors {
             buf.extend_from_slice(&c[k]);
         }
-        if buf.len() >= 32 * 1024 - 32 {
+        for s in scalars {
+            s.push(k, &mut buf);
+        }
+        if buf.len() >= 32 * 1024 - 32 - 8 * scalars.len() {
             w.write_all(&buf)?;
             buf.clear();
         }

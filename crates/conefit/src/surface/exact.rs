@@ -392,6 +392,19 @@ impl Surface {
         let mut warnings = model.warnings.clone();
         warnings.append(&mut s.source.warnings);
         warnings.extend(t.warnings);
+        // The file's own unit wins over one given for it.
+        let named = super::unit::LengthUnit::from_name(model.unit.as_deref());
+        if named != super::unit::LengthUnit::Unknown {
+            if let Some(given) = options.unit.filter(|&u| u != named) {
+                warnings.push(format!(
+                    "the file names its length unit {} ({}); the unit given for it, {}, is not used",
+                    named.name(),
+                    model.unit.as_deref().unwrap_or_default(),
+                    given.name()
+                ));
+            }
+            s.source.unit = named;
+        }
         s.source.warnings = warnings;
         s.source.cad = Some((format, model));
         Ok(s)

@@ -17,6 +17,7 @@ pub mod refine;
 pub mod sew;
 pub mod sign;
 pub mod topology;
+pub mod unit;
 pub mod winding;
 
 use crate::geom::{orthonormal_basis, sym2_eigen, Aabb, DVec3, Sym3};
@@ -55,6 +56,9 @@ pub struct SurfaceOptions {
     /// of the bounding box: the neighbourhood of every jet is sized from it ([`curvature::radius_for_noise`];
     /// by default the default fitting tolerance, [`crate::DEFAULT_TOLERANCE`]).
     pub noise: f64,
+    /// The model's length unit when the file names none (a mesh; a CAD file's own unit wins, with a warning when
+    /// they differ); None: unknown, which the outputs say.
+    pub unit: Option<unit::LengthUnit>,
 }
 
 impl Default for SurfaceOptions {
@@ -66,6 +70,7 @@ impl Default for SurfaceOptions {
             chord: exact::CHORD,
             max_edge: refine::MAX_EDGE,
             noise: crate::DEFAULT_TOLERANCE,
+            unit: None,
         }
     }
 }
@@ -173,6 +178,8 @@ pub struct Source {
     pub warnings: Vec<String>,
     /// The normals were reversed to put the tool on the other side ([`SurfaceOptions::flip`]).
     pub flipped: bool,
+    /// The model's length unit: the one a CAD file names, else [`SurfaceOptions::unit`], else unknown.
+    pub unit: unit::LengthUnit,
 }
 
 /// The closest point of the surface to a query point, with the local differential geometry there.
@@ -480,6 +487,7 @@ impl Surface {
                 refine: refined,
                 warnings,
                 flipped: options.flip,
+                unit: options.unit.unwrap_or_default(),
                 ..Default::default()
             },
             exact,

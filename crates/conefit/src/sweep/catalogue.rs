@@ -79,17 +79,17 @@ impl ModelUnit {
     /// The unit a CAD file names ("MM", "millimetre", "INCH", "M", ...), or millimetres, assumed, when it names
     /// none or one this does not know.
     pub fn from_name(name: Option<&str>) -> ModelUnit {
-        let known = |mm: f64| ModelUnit {
-            millimetres: mm,
-            assumed: false,
-        };
-        match name.map(|n| n.trim().to_ascii_lowercase()).as_deref() {
-            Some("mm" | "millimetre" | "millimeter" | "millimetres" | "millimeters") => known(1.0),
-            Some("in" | "inch" | "inches") => known(25.4),
-            Some("m" | "metre" | "meter" | "metres" | "meters") => known(1000.0),
-            Some("cm" | "centimetre" | "centimeter") => known(10.0),
-            Some("ft" | "foot" | "feet") => known(304.8),
-            _ => ModelUnit {
+        ModelUnit::of(crate::surface::unit::LengthUnit::from_name(name))
+    }
+
+    /// The unit of a surface ([`crate::surface::Source::unit`]), millimetres assumed when it is unknown.
+    pub fn of(unit: crate::surface::unit::LengthUnit) -> ModelUnit {
+        match unit.millimetres() {
+            Some(millimetres) => ModelUnit {
+                millimetres,
+                assumed: false,
+            },
+            None => ModelUnit {
                 millimetres: 1.0,
                 assumed: true,
             },

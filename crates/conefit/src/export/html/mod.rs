@@ -86,13 +86,14 @@ pub fn html(surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> String {
     let _ = write!(
         h,
         "<header>\n<h1>conefit report</h1>\n<p class=\"input\">Surface <code id=\"input-path\">{}</code>: {} \
-         triangles, {} vertices, area {}, bounding box [{}] to [{}] (model units).</p>\n",
+         triangles, {} vertices, area {}, bounding box [{}] to [{}]; <span id=\"units\">units: {}</span>.</p>\n",
         esc(input),
         s.triangles,
         surface.mesh.positions.len(),
         num(s.area),
         s.bbox_min.map(num).join(", "),
         s.bbox_max.map(num).join(", "),
+        esc(fit.unit.describe()),
     );
     if s.buried_area > 0.0 {
         let _ = writeln!(
@@ -294,17 +295,22 @@ pub fn html(surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> String {
     // Tool, tolerance, coverage, pipeline counts.
     let t = &report.tool.cone;
     let c = atlas.lines.candidates.counts;
+    let unit_label = match fit.unit {
+        crate::surface::unit::LengthUnit::Unknown => "model units, unit unknown",
+        u => u.name(),
+    };
     let _ = write!(
         h,
         "<section id=\"tool\">\n<h2>Tool, tolerance and coverage</h2>\n<div class=\"cols\">\n\
-         <table class=\"kv\"><caption>Tool (model units)</caption>\n\
+         <table class=\"kv\"><caption>Tool ({})</caption>\n\
          <tr><th>axis length L</th><td>{}</td></tr>\n<tr><th>slope c = sin(half angle)</th><td>{}</td></tr>\n\
          <tr><th>width w = d(L/2)</th><td>{}</td></tr>\n<tr><th>radius r1 (thin end p)</th><td>{}</td></tr>\n\
          <tr><th>radius r2 (thick end q)</th><td>{}</td></tr>\n<tr><th>half angle</th><td>{}&deg;</td></tr>\n\
          </table>\n<table class=\"kv\"><caption>Tolerance and coverage</caption>\n\
-         <tr><th>tolerance</th><td>{} (model units) = {} of the longest bounding-box side</td></tr>\n\
+         <tr><th>tolerance</th><td>{} {} = {} of the longest bounding-box side</td></tr>\n\
          <tr><th>coverage, all patches</th><td>{}%</td></tr>\n\
          <tr><th>coverage, selected patches</th><td>{}%</td></tr>\n\
+         <tr><th>left for a point-milling finish (residual.stl)</th><td id=\"residual\">{} {}&sup2;</td></tr>\n\
          <tr><th>patches</th><td>{} ({} selected, {} not within the tolerance)</td></tr>\n\
          <tr><th>vertices within the tolerance of a selected patch</th><td>{}</td></tr>\n</table>\n\
          <table class=\"kv\"><caption>Pipeline</caption>\n\
@@ -314,6 +320,7 @@ pub fn html(surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> String {
          <tr><th>chains</th><td>{}</td></tr>\n\
          <tr><th>patch seeds tried</th><td>{} and {} gap seeds ({} skipped: little new contact; {} where the tool cuts the part)</td></tr>\n</table>\n</div>\n\
          </section>\n",
+        unit_label,
         num(t.length),
         num(t.slope),
         num(t.width),
@@ -321,9 +328,12 @@ pub fn html(surface: &Surface, fit: &Fit, maps: &SurfaceMaps) -> String {
         num(t.r2),
         num(t.half_angle_deg),
         num(tol_model),
+        unit_label,
         num(tol_internal),
         pct(report.coverage),
         pct(report.selected_coverage),
+        num(report.residual_area),
+        if fit.unit == crate::surface::unit::LengthUnit::Unknown { "model units" } else { fit.unit.name() },
         patch_count,
         atlas.selected.len(),
         failing.len(),

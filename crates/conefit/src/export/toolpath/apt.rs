@@ -4,6 +4,7 @@
 
 use super::{check_positions, invalid, ToolPosition};
 use crate::geom::DVec3;
+use crate::surface::unit::LengthUnit;
 use crate::tool::Cone;
 use std::io::{self, Write};
 
@@ -119,11 +120,12 @@ pub fn write_apt<W: Write + ?Sized>(
     positions: &[ToolPosition],
     source: &str,
 ) -> io::Result<()> {
-    write_apt_with(w, patch_id, cone_model, positions, source, &[])
+    write_apt_with(w, patch_id, cone_model, positions, source, &[], LengthUnit::Unknown)
 }
 
 /// [`write_apt`] with further `$$` comment lines after the tool (the patch's status: selected, within the
-/// tolerance, collision-free, clearance).
+/// tolerance, collision-free, clearance) and the model's length unit: `UNITS/MM` or `UNITS/INCHES` after
+/// `PARTNO` when it has one, and named in the header comment either way.
 pub fn write_apt_with<W: Write + ?Sized>(
     w: &mut W,
     patch_id: usize,
@@ -131,13 +133,25 @@ pub fn write_apt_with<W: Write + ?Sized>(
     positions: &[ToolPosition],
     source: &str,
     notes: &[String],
+    unit: LengthUnit,
 ) -> io::Result<()> {
     let cutter = cutter_values(cone_model).map_err(invalid)?;
     check_positions(positions).map_err(invalid)?;
     let (r1, r2) = cone_model.radii();
     writeln!(w, "PARTNO/CONEFIT PATCH {patch_id}")?;
+    if let Some(units) = unit.apt() {
+        writeln!(w, "{units}")?;
+    }
     write_comment(w, &format!("conefit flank-milling toolpath of patch {patch_id}"))?;
-    write_comment(w, "units: model units (those of the source surface), angles in degrees")?;
+    write_comment(
+        w,
+        &match unit {
+            LengthUnit::Unknown => {
+                "units: model units, NOT KNOWN (the source names none: give --units), angles in degrees".to_string()
+            }
+            u => format!("units: {} (those of the source surface), angles in degrees", u.name()),
+        },
+    )?;
     write_comment(
         w,
         &format!("source: {}", if source.is_empty() { "(unknown)" } else { source }),

@@ -123,10 +123,12 @@ pub fn write_toolpaths(dir: &Path, fit: &Fit) -> Result<Vec<PathBuf>, WriteError
     for (k, positions) in all.iter().enumerate() {
         let path = apt(k);
         let notes = patch_status(atlas, k, nz);
-        write_atomic(&path, |w| write_apt_with(w, k, cone_model, positions, source, &notes))?;
+        write_atomic(&path, |w| {
+            write_apt_with(w, k, cone_model, positions, source, &notes, fit.unit)
+        })?;
         written.push(path);
         let path = csv(k);
-        write_atomic(&path, |w| write_csv(w, positions))?;
+        write_atomic(&path, |w| write_csv(w, positions, fit.unit))?;
         written.push(path);
     }
     Ok(written)
@@ -198,7 +200,7 @@ mod tests {
         assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
         assert!(e.to_string().contains("position 3"), "{e}");
         assert!(out.is_empty());
-        let e = write_csv(&mut out, &positions).unwrap_err();
+        let e = write_csv(&mut out, &positions, crate::surface::unit::LengthUnit::Unknown).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
         assert!(out.is_empty());
         let bad = Cone {
