@@ -34,6 +34,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         tolerance: a.tolerance,
         params: Params::default(),
         check: a.checks.options(),
+        clearance: a.checks.clearance,
     };
     let loud = !(a.out.quiet || a.out.json);
     // What reading said (faces that could not be built, a tool side left ambiguous); the checks' after the fit.

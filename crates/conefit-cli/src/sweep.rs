@@ -78,6 +78,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         tolerance: a.tolerance,
         params: Params::default(),
         check: a.checks.options(),
+        clearance: a.checks.clearance,
     };
     if loud {
         for w in &notes {

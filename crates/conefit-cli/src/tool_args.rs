@@ -215,6 +215,7 @@ impl ToolArgs {
             FitError::Tolerance(_) => Failure::usage(format!("--tolerance: {e}")),
             FitError::Check(c) => Failure::io(c),
             FitError::Params(p) => Failure::usage(p),
+            FitError::Clearance(_) => Failure::usage(format!("--clearance: {e}")),
         }
     }
 }
@@ -238,6 +239,10 @@ pub struct CheckArgs {
     /// paper) and may cut the rest of the part; the output says so
     #[arg(long, conflicts_with = "check")]
     pub no_check: bool,
+    /// How far along the tool axis program.apt approaches each patch from and retracts to (model units, or
+    /// normalised with --normalized); default: the tool's axis length L
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    pub clearance: Option<f64>,
 }
 
 impl CheckArgs {

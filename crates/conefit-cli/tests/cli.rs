@@ -338,6 +338,7 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
         "surface-error.ply",
         "surface-patches.ply",
         "residual.stl",
+        "program.apt",
         "conefit-files.json",
     ]
     .into_iter()

@@ -72,7 +72,9 @@ pub fn surface_error(py: Python<'_>, e: &SurfaceError) -> PyErr {
 /// read a `conefit.ReadError`; other check surfaces a `conefit.Error`.
 pub fn fit_error(py: Python<'_>, e: &FitError) -> PyErr {
     match e {
-        FitError::Range(_) | FitError::Tolerance(_) | FitError::Params(_) => PyValueError::new_err(e.to_string()),
+        FitError::Range(_) | FitError::Tolerance(_) | FitError::Params(_) | FitError::Clearance(_) => {
+            PyValueError::new_err(e.to_string())
+        }
         FitError::Check(conefit::collision::CheckError::Read(r)) => {
             let err = read_error(py, r);
             // "check surface FILE:LINE: ..." as the library says it.

@@ -81,6 +81,7 @@ pub fn options(
     params: Option<&Bound<'_, PyDict>>,
     check: Option<&Bound<'_, PyAny>>,
     normalized: bool,
+    clearance: Option<f64>,
 ) -> PyResult<conefit::FitOptions> {
     Ok(conefit::FitOptions {
         units: if normalized {
@@ -91,6 +92,7 @@ pub fn options(
         tolerance,
         params: params_from(params)?,
         check: check_from(check)?,
+        clearance,
     })
 }
 
@@ -268,9 +270,11 @@ pub fn default_params(py: Python<'_>) -> PyResult<Py<PyAny>> {
 /// `params`: a dict of Table 1's parameters to change (see `default_params()`). `check`: None or True checks
 /// the whole tool against the part, False does not, a path or list of paths adds check surfaces.
 /// `normalized`: the tool's lengths and the tolerance are relative to the longest bounding-box side (the
-/// paper's units). `progress`: a callable `(stage, done, total)`. The GIL is released while the fit runs.
+/// paper's units). `progress`: a callable `(stage, done, total)`. `clearance`: how far along the tool axis the
+/// program (program.apt) approaches and retracts (default: the tool's length). The GIL is released while the
+/// fit runs.
 #[pyfunction]
-#[pyo3(signature = (surface, tool, tolerance = None, params = None, check = None, normalized = false, progress = None))]
+#[pyo3(signature = (surface, tool, tolerance = None, params = None, check = None, normalized = false, progress = None, clearance = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
     py: Python<'_>,
@@ -281,8 +285,9 @@ pub fn fit(
     check: Option<&Bound<'_, PyAny>>,
     normalized: bool,
     progress: Option<Py<PyAny>>,
+    clearance: Option<f64>,
 ) -> PyResult<Fit> {
-    let options = options(tolerance, params, check, normalized)?;
+    let options = options(tolerance, params, check, normalized, clearance)?;
     let progress = progress.map(PyProgress::new);
     let (s, t) = (Arc::clone(&surface.inner), tool.inner);
     let result = py.detach(|| match &progress {

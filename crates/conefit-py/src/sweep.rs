@@ -186,7 +186,7 @@ fn tools_from(
 /// `shank` and `holder` ((diameter, length)) go on every tool that has none. The other arguments as for `fit`.
 /// The names must be unique: they name the output directories of `write`.
 #[pyfunction]
-#[pyo3(signature = (surface, tools = None, grid = None, tolerance = None, params = None, check = None, normalized = false, shank = None, holder = None, progress = None))]
+#[pyo3(signature = (surface, tools = None, grid = None, tolerance = None, params = None, check = None, normalized = false, shank = None, holder = None, progress = None, clearance = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
     py: Python<'_>,
@@ -200,6 +200,7 @@ pub fn sweep(
     shank: Option<(f64, f64)>,
     holder: Option<(f64, f64)>,
     progress: Option<Py<PyAny>>,
+    clearance: Option<f64>,
 ) -> PyResult<Sweep> {
     let s = Arc::clone(&surface.inner);
     let (mut list, notes, grid) = match (tools, grid) {
@@ -240,7 +241,7 @@ pub fn sweep(
     if let Some(t) = list.iter().find(|t| !seen.insert(t.name.clone())) {
         return Err(PyValueError::new_err(format!("two tools are named '{}'", t.name)));
     }
-    let options = options(tolerance, params, check, normalized)?;
+    let options = options(tolerance, params, check, normalized, clearance)?;
     let progress = progress.map(PyProgress::new);
     let result = py.detach(|| match &progress {
         Some(p) => conefit::sweep::sweep_with_progress(&s, &list, &options, p),

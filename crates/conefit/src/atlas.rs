@@ -47,6 +47,9 @@ pub struct Atlas {
     pub tool: Tool,
     /// What the tool was checked against (None: checking was off).
     pub checks: Option<crate::collision::CheckSummary>,
+    /// The selected patches as one linked program: order, approaches, retracts and links, checked
+    /// ([`crate::program`]).
+    pub program: crate::program::Program,
     /// Wall-clock seconds per stage, in stage order.
     pub timings: Vec<(String, f64)>,
 }
@@ -75,6 +78,9 @@ pub struct FitOptions {
     /// What the whole tool is checked against: by default the part itself (every face of a CAD model, a mesh
     /// itself); `enabled: false` judges the tool on the fitted surface alone, as in the paper.
     pub check: CheckOptions,
+    /// How far along the tool axis the program approaches each patch from and retracts to, in `units`; None:
+    /// the tool's axis length L ([`crate::program`]).
+    pub clearance: Option<f64>,
 }
 
 impl Default for FitOptions {
@@ -84,6 +90,7 @@ impl Default for FitOptions {
             tolerance: None,
             params: Params::default(),
             check: CheckOptions::model(),
+            clearance: None,
         }
     }
 }
@@ -104,6 +111,9 @@ pub enum FitError {
     /// A parameter of [`Params`] lies outside its range ([`Params::check`]).
     #[error("{0}")]
     Params(String),
+    /// The clearance is zero, negative, not a number, or more than ten times the part's size.
+    #[error("the clearance must be a positive number up to ten times the part's longest side (got {0})")]
+    Clearance(f64),
 }
 
 /// The tool and the tolerance of a fit in both unit systems, from what the caller gave in `units`.
@@ -113,14 +123,19 @@ pub(crate) struct Scaled {
     pub tolerance: f64,
     pub internal_tool: Tool,
     pub internal_tolerance: f64,
+    /// The program's approach and retract distance, internal units.
+    pub internal_clearance: f64,
 }
 
 impl Scaled {
-    /// Converts and checks `tool` and `tolerance` (in `units`) for a surface normalised by `nz`: every length
-    /// of the tool and the tolerance must lie in their ranges relative to the part ([`crate::limits`]).
+    /// Converts and checks `tool`, `tolerance` and `clearance` (in `units`) for a surface normalised by `nz`:
+    /// every length of the tool and the tolerance must lie in their ranges relative to the part
+    /// ([`crate::limits`]), the clearance be positive and at most ten times the part's longest side (default:
+    /// the tool's axis length).
     pub(crate) fn new(
         tool: &Tool,
         tolerance: Option<f64>,
+        clearance: Option<f64>,
         units: Units,
         nz: &Normalization,
     ) -> Result<Scaled, FitError> {
@@ -157,11 +172,25 @@ impl Scaled {
                 }
             }
         };
+        let internal_clearance = match clearance {
+            None => internal.cone.length,
+            Some(c) => {
+                let inside = match units {
+                    Units::Model => c / s,
+                    Units::Normalized => c,
+                };
+                if !(inside > 0.0 && inside <= 10.0 && c.is_finite()) {
+                    return Err(FitError::Clearance(c));
+                }
+                inside
+            }
+        };
         Ok(Scaled {
             tool: model,
             tolerance,
             internal_tool: internal,
             internal_tolerance,
+            internal_clearance,
         })
     }
 }

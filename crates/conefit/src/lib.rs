@@ -54,6 +54,7 @@ pub mod linalg;
 pub mod memory;
 pub mod params;
 pub mod pipeline;
+pub mod program;
 pub mod progress;
 pub mod rng;
 pub mod surface;
@@ -199,7 +200,13 @@ pub fn fit_with_progress(
     progress: &dyn Progress,
 ) -> Result<Fit, FitError> {
     options.params.check().map_err(FitError::Params)?;
-    let scaled = atlas::Scaled::new(tool, options.tolerance, options.units, &surface.normalization)?;
+    let scaled = atlas::Scaled::new(
+        tool,
+        options.tolerance,
+        options.clearance,
+        options.units,
+        &surface.normalization,
+    )?;
     let (tool, tolerance) = (&scaled.internal_tool, scaled.internal_tolerance);
     let mut warnings = Vec::new();
     let t = Instant::now();
@@ -224,6 +231,10 @@ pub fn fit_with_progress(
     if checks.is_some() {
         atlas.timings.insert(0, ("check_surfaces".to_string(), check_time));
     }
+    drop(checks);
+    let t = Instant::now();
+    atlas.program = program::plan_for(surface, &atlas, tool, tolerance, scaled.internal_clearance, options)?;
+    atlas.timings.push(("program".to_string(), t.elapsed().as_secs_f64()));
     Ok(Fit::new(surface, atlas, options, warnings, scaled))
 }
 
@@ -305,6 +316,7 @@ pub(crate) fn stages(
         grow_options,
         tool: *tool,
         checks: checks.map(|c| c.summary()),
+        program: program::Program::default(),
         timings,
     }
 }

@@ -162,6 +162,7 @@ def fit(
     check: Check = None,
     normalized: bool = False,
     progress: Optional[ProgressCallback] = None,
+    clearance: Optional[float] = None,
 ) -> Fit:
     """Fits conical envelopes of `tool` to `surface` (the paper's Sec. 4-5)."""
 
@@ -176,5 +177,6 @@ def sweep(
     shank: Optional[Tuple[float, float]] = None,
     holder: Optional[Tuple[float, float]] = None,
     progress: Optional[ProgressCallback] = None,
+    clearance: Optional[float] = None,
 ) -> Sweep:
     """Fits every tool of a catalogue (or a grid of (L, c, w)) to `surface`: best tool, plan, fits."""

@@ -21,7 +21,7 @@ use crate::Fit;
 use std::path::{Path, PathBuf};
 
 /// Everything `conefit fit -o DIR` writes about `fit` of `surface`: report.json; patch-K.apt, patch-K.csv and
-/// patch-K-envelope.ply for every patch K; surface-error.ply and surface-patches.ply; residual.stl (what no
+/// patch-K-envelope.ply for every patch K; program.apt (the selected patches linked, [`crate::program`]); surface-error.ply and surface-patches.ply; residual.stl (what no
 /// selected patch covers, [`residual`]); report.html; scene.glb;
 /// preview.png; and the manifest conefit-files.json. One run, one set of files ([`run_dir`]): everything is
 /// written into a staging directory first and replaces the earlier run's files (exactly those) only when all is
@@ -40,6 +40,9 @@ fn write_outputs_into(dir: &Path, surface: &Surface, fit: &Fit) -> Result<Vec<Pa
     report::Report::new(surface, fit).write(&report)?;
     written.push(report);
     written.extend(toolpath::write_toolpaths(dir, fit)?);
+    let program = dir.join("program.apt");
+    write::write_atomic(&program, |w| toolpath::write_program(w, fit))?;
+    written.push(program);
     let maps = maps::SurfaceMaps::new(surface, fit);
     written.extend(mesh::write_meshes(dir, surface, fit, &maps)?);
     let rest = dir.join("residual.stl");

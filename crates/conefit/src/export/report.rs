@@ -76,6 +76,58 @@ pub struct PatchReport {
     pub axis: Vec<[f64; 6]>,
 }
 
+/// report.json's "program": the linked program of program.apt ([`crate::program`]), model units.
+#[derive(Serialize)]
+pub struct ProgramReport {
+    /// The approach and retract distance along the tool axis, model units.
+    pub clearance: f64,
+    /// The selected patches in machining order.
+    pub order: Vec<usize>,
+    /// Every approach, retract and link was proved collision-free; null when checking was off.
+    pub collision_free: Option<bool>,
+    /// Per patch of `order`: its approach along the axis was proved free (null: not checked).
+    pub approaches_free: Vec<Option<bool>>,
+    /// Per patch of `order`: its retract.
+    pub retracts_free: Vec<Option<bool>>,
+    /// The links between consecutive patches of `order`.
+    pub links: Vec<LinkReport>,
+}
+
+/// One link of the program.
+#[derive(Serialize)]
+pub struct LinkReport {
+    /// The patch left.
+    pub from: usize,
+    /// The patch entered.
+    pub to: usize,
+    /// Lifted by another clearance because the direct link cuts the part.
+    pub lifted: bool,
+    /// Proved free (null: not checked).
+    pub collision_free: Option<bool>,
+}
+
+impl ProgramReport {
+    fn new(p: &crate::program::Program, nz: &crate::surface::Normalization) -> ProgramReport {
+        ProgramReport {
+            clearance: nz.length_to_model(p.clearance),
+            order: p.order.clone(),
+            collision_free: p.checked.then(|| p.collision_free()),
+            approaches_free: p.approaches.iter().map(|m| m.collision_free).collect(),
+            retracts_free: p.retracts.iter().map(|m| m.collision_free).collect(),
+            links: p
+                .links
+                .iter()
+                .map(|l| LinkReport {
+                    from: l.from,
+                    to: l.to,
+                    lifted: l.lifted,
+                    collision_free: l.path.collision_free,
+                })
+                .collect(),
+        }
+    }
+}
+
 /// A shank or holder, model units.
 #[derive(Serialize)]
 pub struct CylinderReport {
@@ -151,6 +203,8 @@ pub struct Report<'a> {
     pub residual_area: f64,
     /// Every patch, largest covered area first.
     pub patches: Vec<PatchReport>,
+    /// The selected patches linked into one program (program.apt).
+    pub program: ProgramReport,
     /// How the seeds fared (Sec. 4.7, [`crate::pipeline::seeding`]).
     pub seeds: crate::pipeline::seeding::SeedCounts,
     /// The parameters the fit ran with: "table1" (Table 1), "grow" (patch growth) and "vsa" (segmentation), lengths in
@@ -257,6 +311,7 @@ impl<'a> Report<'a> {
             selected_coverage: atlas.selected_coverage,
             residual_area: (info.area - atlas.buried_area * nz.scale * nz.scale) * (1.0 - atlas.selected_coverage),
             patches,
+            program: ProgramReport::new(&atlas.program, &nz),
             seeds: atlas.seeds,
             params,
             timings_s: atlas.timings.iter().cloned().collect(),

@@ -44,6 +44,7 @@ pub fn is_output_name(name: &str) -> bool {
         "surface-error.ply",
         "surface-patches.ply",
         "residual.stl",
+        "program.apt",
         "sweep.json",
         "sweep.html",
     ];

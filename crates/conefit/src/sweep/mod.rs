@@ -110,10 +110,12 @@ pub fn sweep_with_progress(
     let scaled = tools
         .iter()
         .map(|t| {
-            Scaled::new(&t.tool, options.tolerance, options.units, nz).map_err(|error| SweepError::Tool {
-                name: t.name.clone(),
-                source_place: t.source.clone(),
-                error,
+            Scaled::new(&t.tool, options.tolerance, options.clearance, options.units, nz).map_err(|error| {
+                SweepError::Tool {
+                    name: t.name.clone(),
+                    source_place: t.source.clone(),
+                    error,
+                }
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -132,7 +134,7 @@ pub fn sweep_with_progress(
         .zip(&scaled)
         .map(|(t, s)| {
             let begun = Instant::now();
-            let atlas = crate::stages(
+            let mut atlas = crate::stages(
                 surface,
                 &shared,
                 &s.internal_tool,
@@ -141,14 +143,22 @@ pub fn sweep_with_progress(
                 checks.as_ref(),
                 &Silent,
             );
+            atlas.program = crate::program::plan_for(
+                surface,
+                &atlas,
+                &s.internal_tool,
+                tolerance,
+                s.internal_clearance,
+                options,
+            )?;
             progress.step(1);
-            ToolFit {
+            Ok(ToolFit {
                 name: t.name.clone(),
                 fit: Fit::new(surface, atlas, options, warnings.clone(), *s),
                 seconds: begun.elapsed().as_secs_f64(),
-            }
+            })
         })
-        .collect();
+        .collect::<Result<_, CheckError>>()?;
     progress.done();
     let best = (0..fits.len())
         .filter(|&i| fits[i].fit.selected_coverage() > 0.0)

@@ -49,18 +49,18 @@ fn fixed(x: f64, decimals: usize) -> String {
     s
 }
 
-fn format_scalar(x: f64) -> String {
+pub(super) fn format_scalar(x: f64) -> String {
     fixed(x, decimals_for(x.abs()))
 }
 
-fn format_vec(v: DVec3) -> [String; 3] {
+pub(super) fn format_vec(v: DVec3) -> [String; 3] {
     let decimals = decimals_for(v.abs().max_element());
     v.to_array().map(|x| fixed(x, decimals))
 }
 
 /// Writes `head` followed by the comma-separated `items`, broken after commas into lines of at most
 /// [`APT_COLUMNS`] columns, each but the last ending with the continuation mark.
-fn write_statement<W: Write + ?Sized>(w: &mut W, head: &str, items: &[String]) -> io::Result<()> {
+pub(super) fn write_statement<W: Write + ?Sized>(w: &mut W, head: &str, items: &[String]) -> io::Result<()> {
     let mut line = String::from(head);
     for (k, item) in items.iter().enumerate() {
         let last = k + 1 == items.len();
@@ -80,7 +80,7 @@ fn write_statement<W: Write + ?Sized>(w: &mut W, head: &str, items: &[String]) -
 
 /// Writes `text` as `$$` comment lines of at most [`APT_COLUMNS`] columns, broken at spaces where possible
 /// (continuation lines indented), with every character outside printable ASCII replaced by `?`.
-fn write_comment<W: Write + ?Sized>(w: &mut W, text: &str) -> io::Result<()> {
+pub(super) fn write_comment<W: Write + ?Sized>(w: &mut W, text: &str) -> io::Result<()> {
     let clean: String = text
         .chars()
         .map(|c| match c {

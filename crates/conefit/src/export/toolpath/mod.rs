@@ -34,11 +34,13 @@ mod csv;
 #[cfg(test)]
 mod fixtures;
 mod positions;
+mod program;
 
 pub use apt::{write_apt, write_apt_with, APT_COLUMNS};
 pub use apt_reader::{read_apt, AptData};
 pub use csv::write_csv;
 pub use positions::{tool_positions, MAX_POSITIONS};
+pub use program::write_program;
 
 use crate::export::write::{write_atomic, WriteError};
 use crate::geom::DVec3;
