@@ -41,5 +41,11 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let bars = Bars::new(a.out.quiet || a.out.json);
     let fit = conefit::fit_with_progress(&surface, &conefit::Tool::cone(spec.cone), &FitOptions::default(), &bars)
         .map_err(Failure::io)?;
-    finish(&a.output, &surface, &fit, a.out)
+    finish(
+        &a.output,
+        &surface,
+        &fit,
+        a.out,
+        &conefit::export::OutputOptions::for_fit(&fit),
+    )
 }

@@ -1,8 +1,9 @@
 use crate::progress::Bars;
-use crate::tool_args::{CheckArgs, OutputArgs, SurfaceArgs, ToolArgs};
+use crate::tool_args::{CheckArgs, OutputArgs, PostArgs, SurfaceArgs, ToolArgs};
+
 use crate::Failure;
 use conefit::export::report::Report;
-use conefit::export::write_outputs;
+use conefit::export::{write_outputs_with, OutputOptions};
 use conefit::{Atlas, Fit, FitOptions, Params, Surface};
 use std::path::{Path, PathBuf};
 
@@ -22,11 +23,14 @@ pub struct Args {
     #[arg(short, long, default_value = "conefit-out")]
     output: PathBuf,
     #[command(flatten)]
+    post: PostArgs,
+    #[command(flatten)]
     out: OutputArgs,
 }
 
 pub fn run(a: Args) -> Result<(), Failure> {
     let surface = a.input.open()?;
+    let post = a.post.options(surface.source.unit)?;
     let cone = a.tool.cone()?;
     let tool = a.checks.tool(cone)?;
     let options = FitOptions {
@@ -50,12 +54,12 @@ pub fn run(a: Args) -> Result<(), Failure> {
             eprintln!("warning: {w}");
         }
     }
-    finish(&a.output, &surface, &fit, a.out)
+    finish(&a.output, &surface, &fit, a.out, &post)
 }
 
 /// Writes every output of a fit into `dir` and prints what the output mode asks for.
-pub fn finish(dir: &Path, surface: &Surface, fit: &Fit, out: OutputArgs) -> Result<(), Failure> {
-    let written = write_outputs(dir, surface, fit).map_err(Failure::io)?;
+pub fn finish(dir: &Path, surface: &Surface, fit: &Fit, out: OutputArgs, post: &OutputOptions) -> Result<(), Failure> {
+    let written = write_outputs_with(dir, surface, fit, post).map_err(Failure::io)?;
     if out.json {
         let report = Report::new(surface, fit);
         println!("{}", serde_json::to_string(&report).map_err(Failure::io)?);

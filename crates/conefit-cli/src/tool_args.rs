@@ -269,6 +269,63 @@ impl CheckArgs {
     }
 }
 
+/// The G-code post of program.nc: the machine and the feed.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct PostArgs {
+    /// The machine program.nc is posted for: a preset (ac-table, bc-table, ac-head, bc-head-table) or a TOML
+    /// machine file (README: "G-code"); default ac-table
+    #[arg(long, value_name = "PRESET|FILE")]
+    pub machine: Option<String>,
+    /// The limits of the machine's tilting (inner) rotary axis in degrees, e.g. -120,120 (overrides the
+    /// machine's)
+    #[arg(long, value_name = "LO,HI", value_parser = parse_pair::<f64>, allow_negative_numbers = true)]
+    pub a_limits: Option<(f64, f64)>,
+    /// The cutting feed of program.nc, model units a minute (of the fastest point of the tool axis); default
+    /// 1000 mm a minute in the model's unit
+    #[arg(long, allow_negative_numbers = true)]
+    pub feed: Option<f64>,
+}
+
+impl PostArgs {
+    /// The output options for a model in `unit`: the machine (a preset or a file, its tilting limits
+    /// overridden) and feed; refused (exit code 2) before any work when they cannot be.
+    pub fn options(&self, unit: LengthUnit) -> Result<conefit::export::OutputOptions, Failure> {
+        use conefit::export::post::machine::Machine;
+        let mut o = conefit::export::OutputOptions::for_unit(unit);
+        if let Some(m) = &self.machine {
+            o.post.machine = match Machine::preset(m) {
+                Some(p) => p,
+                None => {
+                    let text = std::fs::read_to_string(m).map_err(|e| {
+                        Failure::usage(format!(
+                            "--machine: '{m}' is neither a preset ({}) nor a readable machine file: {e}",
+                            Machine::PRESETS.join(", ")
+                        ))
+                    })?;
+                    Machine::from_toml(&text, m).map_err(Failure::usage)?
+                }
+            };
+        }
+        if let Some((lo, hi)) = self.a_limits {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Failure::usage(format!(
+                    "--a-limits: {lo},{hi} is not a range of degrees"
+                )));
+            }
+            o.post.machine.rotary[1].limits = Some((lo, hi));
+        }
+        if let Some(f) = self.feed {
+            if !(f > 0.0 && f.is_finite()) {
+                return Err(Failure::usage(format!(
+                    "--feed: the feed must be a positive number (got {f})"
+                )));
+            }
+            o.post.feed = f;
+        }
+        Ok(o)
+    }
+}
+
 /// How much the command prints.
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct OutputArgs {

@@ -339,6 +339,7 @@ fn demo_writes_every_output_and_honours_the_output_modes() {
         "surface-patches.ply",
         "residual.stl",
         "program.apt",
+        "program.nc",
         "conefit-files.json",
     ]
     .into_iter()

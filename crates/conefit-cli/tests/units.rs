@@ -113,6 +113,50 @@ fn a_mesh_without_units_says_so_and_with_units_every_output_names_them() {
 }
 
 #[test]
+fn program_nc_follows_the_machine_the_limits_and_the_feed() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = envelope(dir.path());
+    let bc = dir.path().join("bc");
+    ok(&fit(
+        &input,
+        &bc,
+        &["--units", "mm", "--machine", "bc-table", "--feed", "300", "-q"],
+    ));
+    let nc = std::fs::read_to_string(bc.join("program.nc")).unwrap();
+    assert!(
+        nc.contains("G21 G90") && nc.contains("G43.4") && nc.contains("(MACHINE bc-table - table-table"),
+        "{}",
+        &nc[..400]
+    );
+    let cuts: Vec<&str> = nc.lines().filter(|l| l.starts_with("G1 ")).collect();
+    assert!(!cuts.is_empty());
+    for l in &cuts {
+        assert!(l.contains(" B") && l.contains(" C") && l.contains(" F"), "{l}");
+    }
+    // A tilting axis that cannot reach the part's axes: a program that moves nothing and says why.
+    let stuck = dir.path().join("stuck");
+    ok(&fit(&input, &stuck, &["--a-limits", "0,0.001", "-q"]));
+    let nc = std::fs::read_to_string(stuck.join("program.nc")).unwrap();
+    assert!(
+        nc.contains("NOT POSTED") && !nc.lines().any(|l| l.starts_with("G0") || l.starts_with("G1")),
+        "{nc}"
+    );
+    assert!(stuck.join("program.apt").exists(), "the CL program is still written");
+    // Bad machines and feeds are refused before anything is written.
+    for (args, needle) in [
+        (&["--machine", "nosuch"][..], "neither a preset"),
+        (&["--feed", "-5"][..], "--feed"),
+        (&["--a-limits", "10,5"][..], "--a-limits"),
+    ] {
+        let out = dir.path().join("refused");
+        let o = fit(&input, &out, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(!out.exists(), "{args:?}: nothing written");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn a_cad_files_own_unit_wins_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

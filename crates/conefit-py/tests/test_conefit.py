@@ -47,7 +47,8 @@ def test_fit_from_a_file_equals_the_cli_report(cli, envelope, fitted, tmp_path):
     written = fitted.write(tmp_path / "py")
     names = sorted(p.name for p in (tmp_path / "py").iterdir())
     assert names == sorted(p.name for p in out.iterdir())
-    assert sorted(pathlib.Path(p).name for p in written) == names
+    # Every file written, and the manifest of the run (which lists them).
+    assert sorted([*(pathlib.Path(p).name for p in written), "conefit-files.json"]) == names
     assert without_timings(json.loads((tmp_path / "py" / "report.json").read_text())) == without_timings(cli_report)
 
 

@@ -71,6 +71,34 @@ pub struct Program {
 }
 
 impl Program {
+    /// Whether the program fits an atlas of `patches` patches: every patch it orders exists, and there is an
+    /// approach and a retract per patch and a link between consecutive ones (a program edited by hand, or kept
+    /// from another fit, is refused by the writers rather than read out of bounds).
+    pub fn check(&self, patches: usize) -> Result<(), String> {
+        if let Some(&k) = self.order.iter().find(|&&k| k >= patches) {
+            return Err(format!(
+                "the program orders patch {k}, but the fit has {patches} patches"
+            ));
+        }
+        let n = self.order.len();
+        let moves_ok = |m: &[Move], len: usize| m.iter().all(|m| m.poses.len() >= len);
+        if self.approaches.len() != n
+            || self.retracts.len() != n
+            || self.links.len() != n.saturating_sub(1)
+            || !moves_ok(&self.approaches, 2)
+            || !moves_ok(&self.retracts, 2)
+            || !self.links.iter().all(|l| l.path.poses.len() >= 2)
+        {
+            return Err(format!(
+                "the program's moves do not match its {n} patches ({} approaches, {} retracts, {} links)",
+                self.approaches.len(),
+                self.retracts.len(),
+                self.links.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// Every approach, retract and link was proved collision-free (false when checking was off).
     pub fn collision_free(&self) -> bool {
         self.checked

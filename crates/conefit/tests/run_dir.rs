@@ -63,6 +63,9 @@ fn with_patches(fit: &Fit, n: usize) -> Fit {
     let mut f = fit.clone();
     f.atlas.patches.truncate(n);
     f.atlas.selected.retain(|&k| k < n);
+    // The program of what is left (unchecked: these tests are about the files).
+    let clearance = f.atlas.program.clearance;
+    f.atlas.program = conefit::program::plan(&f.atlas, f.internal_tool(), clearance, None);
     f
 }
 

@@ -45,6 +45,7 @@ pub fn is_output_name(name: &str) -> bool {
         "surface-patches.ply",
         "residual.stl",
         "program.apt",
+        "program.nc",
         "sweep.json",
         "sweep.html",
     ];

@@ -26,6 +26,7 @@ fn verdict(m: &Move) -> &'static str {
 pub fn write_program<W: Write + ?Sized>(w: &mut W, fit: &Fit) -> io::Result<()> {
     let (atlas, nz) = (&fit.atlas, &fit.normalization);
     let program = &atlas.program;
+    program.check(atlas.patches.len()).map_err(invalid)?;
     let cone = &fit.tool().cone;
     let cutter = cutter_values(cone).map_err(invalid)?;
     let tol = fit.tolerance();
