@@ -186,6 +186,9 @@ fn a_directory_from_before_manifests_loses_only_conefits_names() {
     ] {
         std::fs::write(out.join(name), "old").unwrap();
     }
+    // Another run's directory inside it, not named by a sweep.json: not this run's to remove.
+    std::fs::create_dir(out.join("old-run")).unwrap();
+    std::fs::write(out.join("old-run").join("report.json"), "old").unwrap();
     write_outputs(out, &case.surface, &with_patches(fit, 1)).unwrap();
     let names: Vec<String> = contents(out).into_keys().collect();
     for gone in ["patch-7.apt", "patch-7.csv", "patch-7-envelope.ply"] {
@@ -224,4 +227,19 @@ fn a_sweep_replaces_the_earlier_sweeps_tool_directories() {
         .filter(|n| n.starts_with('.'))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    // A directory of a tool's name that holds no conefit outputs is in the way: refused, nothing changed.
+    std::fs::create_dir(out.join("third")).unwrap();
+    std::fs::write(out.join("third").join("mine.txt"), "mine").unwrap();
+    let before = contents(out);
+    let s = conefit::sweep::sweep(&case.surface, &[named("third")], &options()).unwrap();
+    let Err(e) = conefit::export::sweep::write_sweep(out, &case.surface, &s, None) else {
+        panic!("a directory in the way is refused");
+    };
+    assert_eq!(e.path, out.join("third"), "{e}");
+    assert!(e.message.contains("in the way"), "{e}");
+    assert_eq!(contents(out), before);
+    assert_eq!(
+        std::fs::read_to_string(out.join("third").join("mine.txt")).unwrap(),
+        "mine"
+    );
 }
