@@ -155,9 +155,41 @@ pub struct Fit {
     pub surface: Arc<conefit::Surface>,
     /// The library's fit.
     pub inner: conefit::Fit,
+    /// Its patches as report.json has them, made once.
+    patches: Vec<Py<Patch>>,
 }
 
 impl Fit {
+    /// The fit `inner` of `surface`, with its patches read from its report once.
+    pub fn new(py: Python<'_>, surface: Arc<conefit::Surface>, inner: conefit::Fit) -> PyResult<Fit> {
+        let patches = Report::new(&surface, &inner)
+            .patches
+            .into_iter()
+            .map(|p| {
+                Py::new(
+                    py,
+                    Patch {
+                        id: p.id,
+                        selected: p.selected,
+                        area_fraction: p.area_fraction,
+                        max_error: p.max_error,
+                        min_error: p.min_error,
+                        within_tolerance: p.within_tolerance,
+                        collision_free: p.collision_free,
+                        clearance: p.clearance,
+                        limited_by: p.limited_by,
+                        axis_rows: p.axis,
+                    },
+                )
+            })
+            .collect::<PyResult<_>>()?;
+        Ok(Fit {
+            surface,
+            inner,
+            patches,
+        })
+    }
+
     fn report_of(&self) -> Report<'_> {
         Report::new(&self.surface, &self.inner)
     }
@@ -205,23 +237,8 @@ impl Fit {
 
     /// Every patch, largest covered area first (the ids of report.json).
     #[getter]
-    fn patches(&self) -> Vec<Patch> {
-        self.report_of()
-            .patches
-            .into_iter()
-            .map(|p| Patch {
-                id: p.id,
-                selected: p.selected,
-                area_fraction: p.area_fraction,
-                max_error: p.max_error,
-                min_error: p.min_error,
-                within_tolerance: p.within_tolerance,
-                collision_free: p.collision_free,
-                clearance: p.clearance,
-                limited_by: p.limited_by,
-                axis_rows: p.axis,
-            })
-            .collect()
+    fn patches(&self, py: Python<'_>) -> Vec<Py<Patch>> {
+        self.patches.iter().map(|p| p.clone_ref(py)).collect()
     }
 
     /// The ids of the selected patches, in the order the greedy selection picked them.
@@ -298,5 +315,5 @@ pub fn fit(
         return Err(e);
     }
     let inner = result.map_err(|e| fit_error(py, &e))?;
-    Ok(Fit { surface: s, inner })
+    Fit::new(py, s, inner)
 }

@@ -96,10 +96,7 @@ impl Sweep {
     fn fits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for t in &self.inner.fits {
-            let fit = Fit {
-                surface: Arc::clone(&self.surface),
-                inner: t.fit.clone(),
-            };
+            let fit = Fit::new(py, Arc::clone(&self.surface), t.fit.clone())?;
             d.set_item(&t.name, Py::new(py, fit)?)?;
         }
         Ok(d)

@@ -19,7 +19,7 @@
 //! every check surface a move can come near is included.
 
 use crate::atlas::{Atlas, FitOptions};
-use crate::collision::{CheckError, Checker};
+use crate::collision::{CheckError, CheckMesh, Checker};
 use crate::geom::DVec3;
 use crate::pipeline::motion::{AxisMotion, BSpline};
 use crate::surface::Surface;
@@ -232,12 +232,33 @@ pub(crate) fn plan_for(
     clearance: f64,
     options: &FitOptions,
 ) -> Result<Program, CheckError> {
-    if atlas.selected.is_empty() || !options.check.enabled {
-        return Ok(plan(atlas, tool, clearance, None));
-    }
-    let mut warnings = Vec::new();
-    let reach = Checker::reach(tool) + 2.0 * clearance;
-    let mesh = crate::checks_for(surface, reach, tolerance, options, &mut warnings)?;
-    let checker = mesh.as_ref().map(|m| Checker::new(m, tool, tolerance));
-    Ok(plan(atlas, tool, clearance, checker.as_ref()))
+    let mesh = if atlas.selected.is_empty() {
+        None
+    } else {
+        move_checks(surface, Checker::reach(tool) + 2.0 * clearance, tolerance, options)?
+    };
+    Ok(plan_against(atlas, tool, tolerance, clearance, mesh.as_ref()))
+}
+
+/// The check surfaces for the moves of tools reaching `reach` (a tool's reach plus twice its clearance; the
+/// longest of them for a sweep, whose tools share them), or None when checking is off.
+pub(crate) fn move_checks(
+    surface: &Surface,
+    reach: f64,
+    tolerance: f64,
+    options: &FitOptions,
+) -> Result<Option<CheckMesh>, CheckError> {
+    crate::checks_for(surface, reach, tolerance, options, &mut Vec::new())
+}
+
+/// [`plan`] with the moves checked against `mesh` (None: not checked).
+pub(crate) fn plan_against(
+    atlas: &Atlas,
+    tool: &Tool,
+    tolerance: f64,
+    clearance: f64,
+    mesh: Option<&CheckMesh>,
+) -> Program {
+    let checker = mesh.map(|m| Checker::new(m, tool, tolerance));
+    plan(atlas, tool, clearance, checker.as_ref())
 }

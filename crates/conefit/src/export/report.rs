@@ -221,6 +221,7 @@ impl<'a> Report<'a> {
         let (cone, tolerance) = (&fit.tool().cone, fit.tolerance());
         let nz = surface.normalization;
         let info = crate::export::info::SurfaceInfo::of(surface);
+        let machinable = info.area - atlas.buried_area * nz.scale * nz.scale;
         let patches = atlas
             .patches
             .iter()
@@ -277,7 +278,7 @@ impl<'a> Report<'a> {
                 triangles: info.triangles,
                 area: info.area,
                 buried_area: atlas.buried_area * nz.scale * nz.scale,
-                machinable_area: info.area - atlas.buried_area * nz.scale * nz.scale,
+                machinable_area: machinable,
                 bbox_min: info.bbox_min,
                 bbox_max: info.bbox_max,
                 flip: info.flipped,
@@ -309,7 +310,7 @@ impl<'a> Report<'a> {
             coverage_of: "machinable_area",
             coverage: atlas.coverage,
             selected_coverage: atlas.selected_coverage,
-            residual_area: (info.area - atlas.buried_area * nz.scale * nz.scale) * (1.0 - atlas.selected_coverage),
+            residual_area: machinable * (1.0 - atlas.selected_coverage),
             patches,
             program: ProgramReport::new(&atlas.program, &nz),
             seeds: atlas.seeds,

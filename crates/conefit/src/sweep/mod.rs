@@ -127,6 +127,13 @@ pub fn sweep_with_progress(
         .fold(0.0, f64::max);
     let checks = crate::checks_for(surface, reach, tolerance, options, &mut warnings)?;
     let shared = Shared::new(surface, &options.params, checks.as_ref(), progress);
+    // The programs' moves reach farther than the patches: one set of check surfaces out to the longest tool's
+    // reach plus twice its clearance, shared by every tool.
+    let move_reach = scaled
+        .iter()
+        .map(|s| collision::Checker::reach(&s.internal_tool) + 2.0 * s.internal_clearance)
+        .fold(0.0, f64::max);
+    let move_checks = crate::program::move_checks(surface, move_reach, tolerance, options)?;
     let shared_seconds = started.elapsed().as_secs_f64();
     progress.stage("tools", tools.len() as u64);
     let fits: Vec<ToolFit> = tools
@@ -143,22 +150,21 @@ pub fn sweep_with_progress(
                 checks.as_ref(),
                 &Silent,
             );
-            atlas.program = crate::program::plan_for(
-                surface,
+            atlas.program = crate::program::plan_against(
                 &atlas,
                 &s.internal_tool,
                 tolerance,
                 s.internal_clearance,
-                options,
-            )?;
+                move_checks.as_ref(),
+            );
             progress.step(1);
-            Ok(ToolFit {
+            ToolFit {
                 name: t.name.clone(),
                 fit: Fit::new(surface, atlas, options, warnings.clone(), *s),
                 seconds: begun.elapsed().as_secs_f64(),
-            })
+            }
         })
-        .collect::<Result<_, CheckError>>()?;
+        .collect();
     progress.done();
     let best = (0..fits.len())
         .filter(|&i| fits[i].fit.selected_coverage() > 0.0)

@@ -107,6 +107,23 @@ pub(super) fn write_comment<W: Write + ?Sized>(w: &mut W, text: &str) -> io::Res
     }
 }
 
+/// The `UNITS/` statement of `unit` when APT has one, and the `$$` comment naming the unit (or saying it is not
+/// known): the header of every APT file conefit writes.
+pub(super) fn write_units<W: Write + ?Sized>(w: &mut W, unit: LengthUnit) -> io::Result<()> {
+    if let Some(units) = unit.apt() {
+        writeln!(w, "{units}")?;
+    }
+    write_comment(
+        w,
+        &match unit {
+            LengthUnit::Unknown => {
+                "units: model units, NOT KNOWN (the source names none: give --units), angles in degrees".to_string()
+            }
+            u => format!("units: {} (those of the source surface), angles in degrees", u.name()),
+        },
+    )
+}
+
 /// Writes the positions of patch `patch_id` as APT CL data: `PARTNO`, `$$` comments (the patch, "model units",
 /// the source, the conventions, the tool), `MULTAX/ON`, the tool as `CUTTER/d,r,e,f,a,b,h` (d = 2 r1, r = 0,
 /// e = d/2, f = 0, a = 0, b = the half angle in degrees, h = L; `cone_model` in model units), one
@@ -139,19 +156,8 @@ pub fn write_apt_with<W: Write + ?Sized>(
     check_positions(positions).map_err(invalid)?;
     let (r1, r2) = cone_model.radii();
     writeln!(w, "PARTNO/CONEFIT PATCH {patch_id}")?;
-    if let Some(units) = unit.apt() {
-        writeln!(w, "{units}")?;
-    }
+    write_units(w, unit)?;
     write_comment(w, &format!("conefit flank-milling toolpath of patch {patch_id}"))?;
-    write_comment(
-        w,
-        &match unit {
-            LengthUnit::Unknown => {
-                "units: model units, NOT KNOWN (the source names none: give --units), angles in degrees".to_string()
-            }
-            u => format!("units: {} (those of the source surface), angles in degrees", u.name()),
-        },
-    )?;
     write_comment(
         w,
         &format!("source: {}", if source.is_empty() { "(unknown)" } else { source }),

@@ -6,10 +6,9 @@
 //! says whether it was checked collision-free; a move that could not be proved free is marked `NOT
 //! COLLISION-FREE` in its own comment and in the header. Model units.
 
-use super::apt::{cutter_values, format_scalar, format_vec, write_comment, write_statement};
+use super::apt::{cutter_values, format_scalar, format_vec, write_comment, write_statement, write_units};
 use super::{check_positions, invalid, tool_positions};
 use crate::program::{Move, Pose};
-use crate::surface::unit::LengthUnit;
 use crate::Fit;
 use std::io::{self, Write};
 
@@ -44,17 +43,8 @@ pub fn write_program<W: Write + ?Sized>(w: &mut W, fit: &Fit) -> io::Result<()> 
         write_statement(w, "GOTO/", &[x, y, z, i, j, k])
     };
     writeln!(w, "PARTNO/CONEFIT PROGRAM")?;
-    if let Some(units) = fit.unit.apt() {
-        writeln!(w, "{units}")?;
-    }
+    write_units(w, fit.unit)?;
     write_comment(w, "conefit flank-milling program: every selected patch, linked")?;
-    write_comment(
-        w,
-        &match fit.unit {
-            LengthUnit::Unknown => "units: model units, NOT KNOWN (the source names none: give --units)".to_string(),
-            u => format!("units: {} (those of the source surface), angles in degrees", u.name()),
-        },
-    )?;
     write_comment(w, &format!("source: {}", fit.input))?;
     write_comment(
         w,

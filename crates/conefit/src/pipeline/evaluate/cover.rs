@@ -37,17 +37,7 @@ pub fn coverage(samples: &SamplePoints, motion: &AxisMotion, cone: &Cone, tolera
         .with_min_len(512)
         .map_init(|| Scratch::new(&tool), |scratch, &x| tool.covers(x, tolerance, scratch))
         .collect();
-    let area: f64 = covered
-        .iter()
-        .zip(&samples.weights)
-        .filter(|(c, _)| **c)
-        .map(|(_, w)| w)
-        .fold(0.0, |a, w| a + w);
-    Coverage {
-        covered,
-        area,
-        fraction: fraction(area, samples.total),
-    }
+    Coverage::of(samples, covered)
 }
 
 fn fraction(area: f64, total: f64) -> f64 {
@@ -59,18 +49,9 @@ fn fraction(area: f64, total: f64) -> f64 {
 }
 
 impl Coverage {
-    /// The sample points covered by at least one of `parts` (each measured at `samples`), with their area.
-    pub fn union(samples: &SamplePoints, parts: &[&Coverage]) -> Coverage {
-        for c in parts {
-            assert_eq!(
-                c.covered.len(),
-                samples.weights.len(),
-                "coverage measured at other sample points"
-            );
-        }
-        let covered: Vec<bool> = (0..samples.weights.len())
-            .map(|k| parts.iter().any(|c| c.covered[k]))
-            .collect();
+    /// The coverage of the sample points flagged in `covered`: their area (the sum of their weights) and its
+    /// fraction of the total.
+    fn of(samples: &SamplePoints, covered: Vec<bool>) -> Coverage {
         let area = samples
             .weights
             .iter()
@@ -83,6 +64,21 @@ impl Coverage {
             area,
             fraction: fraction(area, samples.total),
         }
+    }
+
+    /// The sample points covered by at least one of `parts` (each measured at `samples`), with their area.
+    pub fn union(samples: &SamplePoints, parts: &[&Coverage]) -> Coverage {
+        for c in parts {
+            assert_eq!(
+                c.covered.len(),
+                samples.weights.len(),
+                "coverage measured at other sample points"
+            );
+        }
+        let covered: Vec<bool> = (0..samples.weights.len())
+            .map(|k| parts.iter().any(|c| c.covered[k]))
+            .collect();
+        Coverage::of(samples, covered)
     }
 }
 
